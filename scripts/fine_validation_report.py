@@ -51,29 +51,26 @@ if dry:
     L.append("  2004; da Cruz et al., PRE 72, 021309, 2005). Chialvo, Sun and Sundaresan (PRE 85, 021305, 2012) tabulate")
     L.append("  mu(I) for mu_p = 0.1; their table could not be retrieved in this environment, so it is not quoted here.\n")
 
-# 2. Collapse on K (fixed and adaptive transient).
+# 2. Collapse on K.
 def collapse_section(col, title):
     L.append(title)
     groups = {}
     for r in col:
         ratio, k = r["point_id"].split("_k")
         groups.setdefault(k, {})[ratio] = r
-    adaptive = any(r.get("transient_strain_used") for r in col)
-    L.append("| target K | ratio | K measured | mu_eff | mu_eff bulk tensor | phi | steady | Eq. 8 (paper) |" + (" transient strain |" if adaptive else ""))
-    L.append("|---|---|---|---|---|---|---|---|" + ("---|" if adaptive else ""))
+    L.append("| target K | ratio | I | K measured | mu_eff | mu_eff bulk tensor | phi | walls: tau, sigma imbalance | transient strain | steady | Eq. 8 (paper) |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
     def kval(tag): return 10.0 ** (int(tag[1:]) * (-1 if tag[0] == "m" else 1))
     spreads = []
     for k in sorted(groups, key=kval):
         g = groups[k]
-        mus = []
         for ratio in ["r01", "r1", "r10"]:
             if ratio not in g: continue
             r = g[ratio]
             km = f(r, "k_number")
-            mus.append((f(r, "mu_eff"), f(r, "mu_eff_stderr"), f(r, "phi"), f(r, "phi_stderr")))
-            L.append(f"| {kval(k):.0e} | {ratio.replace('r01','0.1').replace('r10','10').replace('r1','1')} | {km:.3e} | "
-                     f"{f(r,'mu_eff'):.4f} +- {f(r,'mu_eff_stderr'):.4f} | {f(r,'mu_eff_bulk'):.4f} | {f(r,'phi'):.4f} +- {f(r,'phi_stderr'):.4f} | {r['steady']} | {mu_eq8(km):.4f} |"
-                     + (f" {r['transient_strain_used']} |" if adaptive else ""))
+            L.append(f"| {kval(k):.0e} | {ratio.replace('r01','0.1').replace('r10','10').replace('r1','1')} | {f(r,'inertial_number'):.3g} | {km:.3e} | "
+                     f"{f(r,'mu_eff'):.4f} +- {f(r,'mu_eff_stderr'):.4f} | {f(r,'mu_eff_bulk'):.4f} | {f(r,'phi'):.4f} +- {f(r,'phi_stderr'):.4f} | "
+                     f"{100*f(r,'tau_wall_imbalance'):+.0f} %, {100*f(r,'sigma_wall_imbalance'):+.0f} % | {r['transient_strain_used']} | {r['steady']} | {mu_eq8(km):.4f} |")
         # Each point relative to Eq. 8 at its own measured K, so the spread between the ratios
         # is not the K difference of the slip control; failed points (mu <= 0) left out.
         rel = [(f(g[q], "mu_eff") / mu_eq8(f(g[q], "k_number")), f(g[q], "mu_eff_stderr") / f(g[q], "mu_eff"),
@@ -82,6 +79,8 @@ def collapse_section(col, title):
             m = [x[0] for x in rel]
             spreads.append((kval(k), (max(m) - min(m)) / (sum(m) / len(m)), max(x[1] for x in rel), max(x[2] for x in rel), len(rel)))
     L.append("")
+    L.append("Walls: mean (top - bottom) wall stress over the window relative to the mean (momentum balance; 0 in a")
+    L.append("steady state). Transient strain: as extended by the adaptive rule (cap 12).\n")
     L.append("Scatter between the ratios at each K: each mu_eff divided by Eq. 8 (Table 2) at its own measured K, so that")
     L.append("the small K differences left by the slip control do not count as scatter; walls vs bulk is the largest")
     L.append("|mu_eff(bulk tensor) / mu_eff(walls) - 1| of the group (a homogeneous steady shear has 0):\n")
@@ -94,24 +93,7 @@ def collapse_section(col, title):
 
 col = rows("fine_collapse")
 if col:
-    collapse_section(col, "## Collapse on K: three ratios J/I^2 at the same K (1000 spheres, 16 d gap, strain 0.5 + 1.0)\n")
-cad = rows("fine_collapse_adaptive")
-if cad:
-    collapse_section(cad, "## Collapse on K with the adaptive transient (max_transient_strain = 4; same cell)\n")
-
-# 2b. High-K probe: the same kind of point with a long transient.
-hk = rows("fine_highk")
-if hk:
-    L.append("## High-K probe: transient strain 4 instead of 0.5 (1000 spheres, 16 d gap)\n")
-    L.append("| point | K measured | mu_eff (walls) | mu_eff (bulk tensor) | walls vs bulk | phi | steady | Eq. 8 (paper) |")
-    L.append("|---|---|---|---|---|---|---|---|")
-    for r in hk:
-        km = f(r, "k_number")
-        L.append(f"| {r['point_id']} | {km:.3e} | {f(r,'mu_eff'):.3f} +- {f(r,'mu_eff_stderr'):.3f} | {f(r,'mu_eff_bulk'):.3f} | "
-                 f"{100*abs(f(r,'mu_eff_bulk')/f(r,'mu_eff')-1):.1f} % | {f(r,'phi'):.4f} | {r['steady']} | {mu_eq8(km):.3f} |")
-    L.append("")
-    L.append("With the long transient the wall and bulk stresses of these points agree (compare the collapse table):")
-    L.append("the high-K failure there is a transient too short for the dilation of a viscous packing.\n")
+    collapse_section(col, "## Collapse on K: three ratios J/I^2 at the same K (1000 spheres, 16 d gap, adaptive transient, measurement strain 1)\n")
 
 # 3. Fit of the validation data.
 show = os.path.join(root, "fine_fit", "show.txt")
@@ -169,11 +151,14 @@ if cost:
 
 size = rows("fine_size")
 if size:
-    L.append("## Size convergence (dry, I = 0.05, strain 0.5 + 1.0)\n")
-    L.append("| particles | mu_eff | mu_eff bulk tensor | phi | steady | wall s |")
-    L.append("|---|---|---|---|---|---|")
+    L.append("## Size convergence (dry, target I = 0.05, strain 0.5 + 1.0, adaptive transient)\n")
+    L.append("The slip control does not hit the target I equally in every cell, so mu_eff is also given relative to")
+    L.append("Eq. 8 (Table 2, dry limit K = a I^2) at each point's measured I, which removes the I difference to first order.\n")
+    L.append("| particles | I | mu_eff | mu_eff / Eq. 8 | mu_eff bulk tensor | phi | steady | wall s |")
+    L.append("|---|---|---|---|---|---|---|---|")
     for r in sorted(size, key=lambda r: int(r["particles"])):
-        L.append(f"| {r['particles']} | {f(r,'mu_eff'):.4f} +- {f(r,'mu_eff_stderr'):.4f} | {f(r,'mu_eff_bulk'):.4f} | {f(r,'phi'):.4f} +- {f(r,'phi_stderr'):.4f} | {r['steady']} | {f(r,'wall_s'):.0f} |")
+        L.append(f"| {r['particles']} | {f(r,'inertial_number'):.4f} | {f(r,'mu_eff'):.4f} +- {f(r,'mu_eff_stderr'):.4f} | "
+                 f"{f(r,'mu_eff')/mu_eq8(A*f(r,'inertial_number')**2):.4f} | {f(r,'mu_eff_bulk'):.4f} | {f(r,'phi'):.4f} +- {f(r,'phi_stderr'):.4f} | {r['steady']} | {f(r,'wall_s'):.0f} |")
     L.append("")
 
 tmp = out_path + ".part"

@@ -48,6 +48,39 @@ impl Precession {
     }
 }
 
+/// Horizontal circular motion that keeps a body (an end plate of a gyratory mould)
+/// centred on the axis of a [`Precession`] with the same parameters, at the body's current
+/// height, without turning it: the plate stays horizontal while its centre follows the
+/// tilted axis, offset (z - z_pivot) tan(tilt) (cos phi, sin phi, 0), phi = phase + rate t.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Orbit {
+    pub tilt_rad: f64,
+    pub rate_rad_s: f64,
+    #[serde(default)]
+    pub phase_rad: f64,
+    /// The precession's fixed point.
+    pub pivot_m: [f64; 3],
+}
+
+impl Orbit {
+    /// Horizontal offset of a point at height z at time t, and its rate of change for a
+    /// point rising at vz.
+    pub fn offset_and_rate(&self, z: f64, vz: f64, t: f64) -> (Vec3, Vec3) {
+        let phi = self.phase_rad + self.rate_rad_s * t;
+        let (s, c) = phi.sin_cos();
+        let tan = self.tilt_rad.tan();
+        let r = (z - self.pivot_m[2]) * tan;
+        let offset = Vec3::new(r * c, r * s, 0.0);
+        let rate = Vec3::new(
+            -r * self.rate_rad_s * s + vz * tan * c,
+            r * self.rate_rad_s * c + vz * tan * s,
+            0.0,
+        );
+        (offset, rate)
+    }
+}
+
 /// Runtime state of a driven body.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Body {
@@ -56,6 +89,9 @@ pub struct Body {
     pub velocity: Vec3,
     pub load: Option<Load>,
     pub precession: Option<Precession>,
+    /// Horizontal orbit following a precessing axis (end plates); translation only.
+    #[serde(default)]
+    pub orbit: Option<Orbit>,
     /// Velocity along the load axis (dynamic).
     pub axial_velocity: f64,
     /// Translation since t = 0.
@@ -78,6 +114,7 @@ impl Body {
             velocity,
             load,
             precession,
+            orbit: None,
             axial_velocity: 0.0,
             displacement: Vec3::zeros(),
             force: Vec3::zeros(),
@@ -142,8 +179,18 @@ impl Body {
             .unwrap_or_else(Rotation3::identity)
     }
 
+    /// The same body, orbiting (see [`Orbit`]).
+    pub fn with_orbit(mut self, orbit: Option<Orbit>) -> Self {
+        self.orbit = orbit;
+        self
+    }
+
     /// Map a reference point of the body to its place at time t.
     pub fn place(&self, x0: &Vec3, t: f64) -> Vec3 {
+        if let Some(o) = self.orbit {
+            let x = x0 + self.displacement;
+            return x + o.offset_and_rate(x.z, 0.0, t).0;
+        }
         match self.precession {
             Some(p) => {
                 let pivot = Vec3::from(p.pivot_m);
@@ -156,6 +203,9 @@ impl Body {
     /// Velocity of the material point of the body currently at `x`.
     pub fn point_velocity(&self, x: &Vec3, t: f64) -> Vec3 {
         let v = self.current_velocity();
+        if let Some(o) = self.orbit {
+            return v + o.offset_and_rate(x.z, v.z, t).1;
+        }
         match self.precession {
             Some(p) => {
                 let pivot = Vec3::from(p.pivot_m) + self.displacement;
@@ -179,6 +229,20 @@ impl Body {
                 return Err(DemError::invalid(
                     format!("{field}.load.mass_kg"),
                     format!("must be > 0, got {}", l.mass_kg),
+                ));
+            }
+        }
+        if self.orbit.is_some() && self.precession.is_some() {
+            return Err(DemError::invalid(
+                format!("{field}.orbit"),
+                "a body either precesses or orbits, not both",
+            ));
+        }
+        if let Some(p) = self.orbit {
+            if !(p.tilt_rad.abs() < std::f64::consts::FRAC_PI_2 && p.rate_rad_s.is_finite()) {
+                return Err(DemError::invalid(
+                    format!("{field}.orbit.tilt_rad"),
+                    "must be in (-pi/2, pi/2)",
                 ));
             }
         }
@@ -227,6 +291,39 @@ mod tests {
             (num - ana).norm() < 1e-9 * (1.0 + ana.norm()),
             "{num} vs {ana}"
         );
+    }
+
+    /// An orbiting plate stays on the precessing mould's axis at its height, and its point
+    /// velocity is the derivative of its place.
+    #[test]
+    fn orbit_follows_the_precessing_axis() {
+        let p = Precession {
+            tilt_rad: 0.0218,
+            rate_rad_s: std::f64::consts::PI,
+            phase_rad: 0.4,
+            pivot_m: [0.0, 0.0, 0.01],
+        };
+        let o = Orbit {
+            tilt_rad: p.tilt_rad,
+            rate_rad_s: p.rate_rad_s,
+            phase_rad: p.phase_rad,
+            pivot_m: p.pivot_m,
+        };
+        let mould = Body::new("mould", Vec3::zeros(), None, Some(p));
+        let plate = Body::new("plate", Vec3::zeros(), None, None).with_orbit(Some(o));
+        let c0 = Vec3::new(0.0, 0.0, 0.12);
+        for t in [0.0, 0.3, 1.7] {
+            let c = plate.place(&c0, t);
+            assert!((c.z - c0.z).abs() < 1e-15, "stays at its height");
+            // The mould's axis through the pivot, at the plate's height.
+            let axis = mould.rotation(t) * Vec3::z();
+            let on_axis = Vec3::from(p.pivot_m) + axis * ((c.z - p.pivot_m[2]) / axis.z);
+            assert!((c - on_axis).norm() < 1e-14, "{c} vs {on_axis}");
+            let h = 1e-6;
+            let num = (plate.place(&c0, t + h) - plate.place(&c0, t - h)) / (2.0 * h);
+            let ana = plate.point_velocity(&c, t);
+            assert!((num - ana).norm() < 1e-9, "{num} vs {ana}");
+        }
     }
 
     #[test]

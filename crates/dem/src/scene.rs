@@ -199,6 +199,8 @@ pub struct WallSpec {
     pub velocity_m_s: [f64; 3],
     pub load: Option<Load>,
     pub precession: Option<Precession>,
+    /// End plate following a precessing mould's axis (horizontal circular motion).
+    pub orbit: Option<crate::bodies::Orbit>,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -664,7 +666,8 @@ impl Scene {
             let wall = Wall::new(
                 shape,
                 material,
-                Body::new(name, Vec3::from(w.velocity_m_s), w.load, w.precession),
+                Body::new(name, Vec3::from(w.velocity_m_s), w.load, w.precession)
+                    .with_orbit(w.orbit),
             );
             wall.validate(&field)?;
             walls.push(wall);

@@ -48,13 +48,16 @@ pub struct FineConfig {
     pub target_sigma_pa: f64,
     #[serde(default = "transient")]
     pub transient_strain: f64,
-    /// Strain-adaptive transient (opt-in): while the bulk phi still drifts at the end of the
-    /// transient window (mean of its last 0.25 strain vs the 0.25 before differing by more
-    /// than `TRANSIENT_PHI_DRIFT`), extend the window by 0.5, up to this strain. Viscous points
-    /// (J >= 0.1) dilate for several strain units (results/validation/fine_highk). Absent:
-    /// the fixed `transient_strain`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_transient_strain: Option<f64>,
+    /// Strain-adaptive transient (default 12: the slosh at I ~ 0.3 lasts about 8, and a
+    /// window that fails there needs room for a second one): while the bulk phi still drifts or the two walls' stresses
+    /// still differ (the packing's momentum changes) at the end of the transient window, the
+    /// window is extended by 0.5, up to this strain (rules: `run::TRANSIENT_PHI_DRIFT`).
+    /// Viscous points (J >= 0.1) dilate for several units of strain and inertial ones
+    /// (I ~ 0.4) slosh for about 8 (results/validation/). A measurement window that then
+    /// fails the steady tests is also taken as transient and a new one started, as long as
+    /// it starts within this strain. Equal to `transient_strain`: off (one fixed window).
+    #[serde(default = "max_transient")]
+    pub max_transient_strain: f64,
     #[serde(default = "measure")]
     pub measure_strain: f64,
     #[serde(default = "blocks")]
@@ -113,6 +116,9 @@ fn sigma() -> f64 {
 }
 fn transient() -> f64 {
     0.5
+}
+fn max_transient() -> f64 {
+    12.0
 }
 fn measure() -> f64 {
     1.0
@@ -228,13 +234,13 @@ impl FineConfig {
         pos(self.target_sigma_pa, "target_sigma_pa")?;
         pos(self.transient_strain, "transient_strain")?;
         pos(self.measure_strain, "measure_strain")?;
-        if let Some(m) = self.max_transient_strain {
-            if !(m.is_finite() && m >= self.transient_strain) {
-                bail!(
-                    "fine.max_transient_strain must be finite and >= transient_strain = {}, got {m}",
-                    self.transient_strain
-                );
-            }
+        let m = self.max_transient_strain;
+        if !(m.is_finite() && m >= self.transient_strain) {
+            bail!(
+                "fine.max_transient_strain must be finite and >= transient_strain = {} (equal: \
+                 no adaptive transient), got {m}",
+                self.transient_strain
+            );
         }
         if self.blocks < 2 {
             bail!("fine.blocks must be >= 2, got {}", self.blocks);

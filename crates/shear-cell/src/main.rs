@@ -85,47 +85,50 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
         Cmd::Plan { config, preset } => {
             let text = std::fs::read_to_string(&config)?;
             let cfg = shear_cell::config::load(&text, preset.as_deref())?;
-            let g = shear_cell::cell::geometry(&cfg)?;
             println!(
-                "{:<8} {:>12} {:>10} {:>12} {:>12} {:>12} {:>14}",
+                "{:<8} {:>12} {:>10} {:>12} {:>12} {:>12} {:>12} {:>14}",
                 "point_id",
                 "eta_fl_pa_s",
                 "sigma_pa",
                 "v_wall_m_s",
                 "E_pa",
+                "dt_s",
                 "est_steps",
                 "est_particle_steps"
             );
-            let mat = dem::material::Material {
-                name: "fam".into(),
-                density_kg_m3: cfg.density_kg_m3,
-                youngs_modulus_pa: 0.0,
-                poisson_ratio: cfg.poisson_ratio,
-                restitution: cfg.restitution,
-                friction: cfg.friction,
-            };
             for p in cfg.resolve()? {
-                let m = dem::material::Material {
-                    youngs_modulus_pa: p.youngs_modulus_pa,
-                    ..mat.clone()
-                };
-                let r_min = 0.5 * (cfg.diameter_mean_m - cfg.diameter_half_range_m);
-                let dt = cfg.dt_safety * dem::timestep::rayleigh_step(r_min, &m);
+                // The time step is the one the run will use: build the point's scene.
+                let (scene, g) = shear_cell::cell::scene_text(&cfg, &p)?;
+                let (sim, _) = dem::scene::Scene::from_toml(&scene, &p.point_id)?.build()?;
                 let rate = p.v_wall_m_s / cfg.gap_m();
-                let steps = ((cfg.transient_strain + cfg.measure_strain) / rate / dt).ceil();
-                let n = cfg.particle_count + 2 * g.wall_spheres;
+                let strain = cfg.transient_strain + cfg.measure_strain;
+                // Compression: the wall travels from the loose height to about the gap at
+                // the capped speed, then settles for at least 5 inertial times.
+                let travel = (g.loose_height_m - cfg.gap_m()).max(0.0);
+                let t_inertial = cfg.diameter_mean_m * (cfg.density_kg_m3 / p.sigma_pa).sqrt();
+                let t_compress = travel / shear_cell::run::compression_speed(&cfg, p.sigma_pa)
+                    + 5.0 * t_inertial;
+                let steps = ((strain / rate + t_compress) / sim.dt).ceil();
                 println!(
-                    "{:<8} {:>12.4e} {:>10.4e} {:>12.4e} {:>12.4e} {:>12.3e} {:>14.3e}",
+                    "{:<8} {:>12.4e} {:>10.4e} {:>12.4e} {:>12.4e} {:>12.3e} {:>12.3e} {:>14.3e}",
                     p.point_id,
                     p.eta_fl_pa_s,
                     p.sigma_pa,
                     p.v_wall_m_s,
                     p.youngs_modulus_pa,
+                    sim.dt,
                     steps,
-                    steps * n as f64
+                    steps * sim.particles.len() as f64
                 );
             }
-            println!("(shear phase only, dry time step; compression and lubrication add to it)");
+            println!(
+                "(compression, then shear at the nominal wall speed for a strain of {} + {}; the \
+                 adaptive transient may extend it up to {} + {})",
+                cfg.transient_strain,
+                cfg.measure_strain,
+                cfg.max_transient_strain,
+                cfg.measure_strain
+            );
         }
     }
     Ok(())

@@ -42,11 +42,19 @@ pub struct Sample {
     /// Cross-check from the bulk stress tensor (contact + lubrication + kinetic).
     pub tau_bulk_pa: f64,
     pub sigma_bulk_pa: f64,
+    /// Top minus bottom wall stress: zero on average in a steady state (momentum balance of
+    /// the packing), so its mean over a window is the packing's momentum change rate / area.
+    pub tau_wall_diff_pa: f64,
+    pub sigma_wall_diff_pa: f64,
 }
 
-/// Shear and normal stress from the forces the two walls receive (averaged over both),
-/// solid fraction of the bulk (more than `margin` from either wall) and the shear rate from
-/// a least-squares line through the bulk velocity profile (bins of width `bin`).
+/// Stresses the packing exerts on the two walls at the last force evaluation, as
+/// (tau_top, tau_bottom, sigma_top, sigma_bottom), each positive in the sheared state.
+pub fn wall_stresses(sim: &Simulation, area: f64) -> (f64, f64, f64, f64) {
+    let (fb, ft) = (sim.groups[0].body.force, sim.groups[1].body.force);
+    (-ft.x / area, fb.x / area, ft.z / area, -fb.z / area)
+}
+
 /// Solid fraction of the free spheres in the bulk slab (more than `margin` from each wall).
 pub fn bulk_phi(sim: &Simulation, area: f64, margin: f64) -> f64 {
     let (z_lo, z_hi) = wall_surfaces(sim);
@@ -59,10 +67,11 @@ pub fn bulk_phi(sim: &Simulation, area: f64, margin: f64) -> f64 {
     solid / (area * (b - a))
 }
 
+/// Shear and normal stress from the forces the two walls receive (averaged over both),
+/// solid fraction of the bulk (more than `margin` from either wall) and the shear rate from
+/// a least-squares line through the bulk velocity profile (bins of width `bin`).
 pub fn sample(sim: &Simulation, area: f64, margin: f64, bin: f64, strain: f64) -> Sample {
-    let (fb, ft) = (sim.groups[0].body.force, sim.groups[1].body.force);
-    let tau = (fb.x - ft.x) / (2.0 * area);
-    let sigma = (ft.z - fb.z) / (2.0 * area);
+    let (tau_top, tau_bot, sigma_top, sigma_bot) = wall_stresses(sim, area);
     let (z_lo, z_hi) = wall_surfaces(sim);
     let (a, b) = (z_lo + margin, z_hi - margin);
     let p = &sim.particles;
@@ -112,8 +121,8 @@ pub fn sample(sim: &Simulation, area: f64, margin: f64, bin: f64, strain: f64) -
     Sample {
         strain,
         time_s: sim.time,
-        tau_pa: tau,
-        sigma_pa: sigma,
+        tau_pa: 0.5 * (tau_top + tau_bot),
+        sigma_pa: 0.5 * (sigma_top + sigma_bot),
         phi: bulk_phi(sim, area, margin),
         shear_rate_1_s: rate,
         gap_m: z_hi - z_lo,
@@ -121,6 +130,8 @@ pub fn sample(sim: &Simulation, area: f64, margin: f64, bin: f64, strain: f64) -
         // the packing carries is -sigma_xz in this convention.
         tau_bulk_pa: -bulk[(0, 2)],
         sigma_bulk_pa: bulk[(2, 2)],
+        tau_wall_diff_pa: tau_top - tau_bot,
+        sigma_wall_diff_pa: sigma_top - sigma_bot,
     }
 }
 
@@ -148,6 +159,18 @@ impl Profile {
             count: vec![0.0; n],
             solid: vec![0.0; n],
             samples: 0,
+        }
+    }
+
+    /// The same bins, emptied (a new measurement window).
+    pub fn cleared(&self) -> Self {
+        let n = self.count.len();
+        Profile {
+            vx_sum: vec![0.0; n],
+            count: vec![0.0; n],
+            solid: vec![0.0; n],
+            samples: 0,
+            ..self.clone()
         }
     }
 
@@ -205,10 +228,21 @@ const T975: [f64; 10] = [
 /// with a 5 % chance per quantity. (The first version compared the fitted change with twice
 /// the standard error of the mean, which flags about half of truly steady series.)
 pub fn is_steady(block_means: &[f64]) -> bool {
-    let b = block_means.len();
-    if b < 3 {
+    if block_means.len() < 3 {
         return false;
     }
+    let (slope, se_slope, ym) = block_slope(block_means);
+    let t_crit = T975.get(block_means.len() - 3).copied().unwrap_or(1.96);
+    if se_slope > 1e-12 * ym.abs() {
+        slope.abs() <= t_crit * se_slope
+    } else {
+        slope.abs() <= 1e-12 * ym.abs()
+    }
+}
+
+/// Least-squares slope of the block means per block, its standard error, and their mean.
+fn block_slope(block_means: &[f64]) -> (f64, f64, f64) {
+    let b = block_means.len();
     let xm = (b - 1) as f64 / 2.0;
     let ym = block_means.iter().sum::<f64>() / b as f64;
     let (mut sxy, mut sxx) = (0.0, 0.0);
@@ -222,13 +256,45 @@ pub fn is_steady(block_means: &[f64]) -> bool {
         .enumerate()
         .map(|(k, y)| (y - ym - slope * (k as f64 - xm)).powi(2))
         .sum();
-    let se_slope = (rss / (b - 2) as f64 / sxx).sqrt();
-    let t_crit = T975.get(b - 3).copied().unwrap_or(1.96);
-    if se_slope > 1e-12 * ym.abs() {
-        slope.abs() <= t_crit * se_slope
-    } else {
-        slope.abs() <= 1e-12 * ym.abs()
+    let se_slope = (rss / (b.max(3) - 2) as f64 / sxx).sqrt();
+    (slope, se_slope, ym)
+}
+
+/// Fitted change across the whole window (slope per block x number of blocks).
+pub fn window_drift(block_means: &[f64]) -> f64 {
+    if block_means.len() < 2 {
+        return 0.0;
     }
+    block_slope(block_means).0 * block_means.len() as f64
+}
+
+/// A drift that matters: significant ([`is_steady`] fails) and larger across the window
+/// than `tolerance`. At high I the packing creeps slowly for long after the transient
+/// (phi by 2.5e-3 per unit strain at I = 0.3, J = 0.1, a strain of 8 in; measured), which the
+/// t-test resolves; the tolerances in `run` say how much creep a steady point may carry.
+pub fn drifts(block_means: &[f64], tolerance: f64) -> bool {
+    !is_steady(block_means) && window_drift(block_means).abs() > tolerance
+}
+
+/// Largest wall imbalance (relative to the mean stress) the steady flag ignores even when
+/// it is statistically significant: 5 %, the size of the block error of mu_eff at high I.
+pub const WALL_BALANCE_TOLERANCE: f64 = 0.05;
+
+/// Momentum balance of the window: the mean of (top - bottom) wall stress is zero within
+/// its block error (two-sided 95 %) or within [`WALL_BALANCE_TOLERANCE`] of `scale`.
+pub fn walls_balanced(diff_block_means: &[f64], scale: f64) -> bool {
+    let b = diff_block_means.len();
+    if b < 2 {
+        return false;
+    }
+    let m = diff_block_means.iter().sum::<f64>() / b as f64;
+    let var = diff_block_means
+        .iter()
+        .map(|x| (x - m).powi(2))
+        .sum::<f64>()
+        / (b - 1) as f64;
+    let t_crit = T975.get(b - 2).copied().unwrap_or(1.96);
+    m.abs() <= (t_crit * (var / b as f64).sqrt()).max(WALL_BALANCE_TOLERANCE * scale.abs())
 }
 
 #[cfg(test)]
@@ -255,6 +321,22 @@ mod tests {
         // A trend of 0.05 per block under scatter of 0.01 is found; the same scatter alone is not.
         assert!(!is_steady(&[1.0, 1.06, 1.09, 1.16, 1.2]));
         assert!(is_steady(&[1.0, 1.01, 0.99, 1.01, 0.995]));
+        // 0.05 per block over 5 blocks: a change of 0.25 across the window.
+        assert!((window_drift(&[1.0, 1.05, 1.1, 1.15, 1.2]) - 0.25).abs() < 1e-12);
+        assert!(drifts(&[1.0, 1.06, 1.09, 1.16, 1.2], 0.1));
+        assert!(!drifts(&[1.0, 1.06, 1.09, 1.16, 1.2], 0.3));
+        assert!(!drifts(&[1.0, 1.01, 0.99, 1.01, 0.995], 0.0));
+    }
+
+    #[test]
+    fn wall_balance_test() {
+        // Noise about zero: balanced. A 10 % offset well outside the noise: not.
+        assert!(walls_balanced(&[1.0, -2.0, 0.5, 1.5, -1.0], 100.0));
+        assert!(!walls_balanced(&[10.0, 11.0, 9.0, 10.5, 9.5], 100.0));
+        // Significant but within the 5 % tolerance: ignored.
+        assert!(walls_balanced(&[4.0, 4.1, 3.9, 4.0, 4.0], 100.0));
+        // Large but not significant (scatter 30 about a mean of 8): balanced.
+        assert!(walls_balanced(&[40.0, -30.0, 35.0, -25.0, 20.0], 100.0));
     }
 
     #[test]

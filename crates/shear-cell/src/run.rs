@@ -2,7 +2,10 @@
 //! measurement windows, and reduce the samples to one row.
 use crate::cell::scene_text;
 use crate::config::{FineConfig, ResolvedPoint};
-use crate::measure::{block_stats, bulk_phi, is_steady, sample, wall_surfaces, Profile, Sample};
+use crate::measure::{
+    block_stats, bulk_phi, drifts, sample, wall_stresses, wall_surfaces, walls_balanced,
+    window_drift, Profile, Sample,
+};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -12,13 +15,37 @@ use std::time::Instant;
 const COMPRESSION_INERTIAL_NUMBER: f64 = 0.01;
 /// Strain between two slip-control corrections of the wall speed.
 const CONTROL_STRAIN: f64 = 0.1;
-/// Adaptive transient (`max_transient_strain`): phi is probed every PHI_PROBE_STRAIN; the
-/// transient ends once the mean phi of its last 0.25 strain and of the 0.25 before differ by
-/// at most TRANSIENT_PHI_DRIFT (a drift of 0.008 per unit strain; steady points scatter by
-/// about 5e-4), else it is extended by TRANSIENT_EXTENSION.
+/// Adaptive transient (`max_transient_strain`): phi and the two walls' stresses are probed
+/// every PHI_PROBE_STRAIN; the transient is extended by TRANSIENT_EXTENSION while either
+/// - the mean phi of its last 0.25 strain and of the 0.25 before differ by more than
+///   TRANSIENT_PHI_DRIFT (a drift of 0.008 per unit strain; steady points scatter by about
+///   5e-4): the packing still dilates or compacts; or
+/// - over its last unit of strain, the mean top-minus-bottom wall stress (normal, or shear)
+///   exceeds TRANSIENT_WALL_IMBALANCE of the mean stress: the packing's momentum is still
+///   changing. At I ~ 0.4 the packing's centre of mass sloshes between the walls for a
+///   strain of about 8 after the start (bottom-wall sigma 0-20 % of the top's at strain 1-3,
+///   170 % at 6; measured), while in the steady state the one-strain means scatter by up to
+///   18 %; hence 25 %.
 const PHI_PROBE_STRAIN: f64 = 0.025;
 pub const TRANSIENT_PHI_DRIFT: f64 = 2e-3;
+pub const TRANSIENT_WALL_IMBALANCE: f64 = 0.25;
 const TRANSIENT_EXTENSION: f64 = 0.5;
+/// Steady flag: drift across the measurement window a steady point may carry (when the
+/// t-test finds one): phi by 2e-3 (the scatter of phi between the ratios J/I^2 at one K),
+/// mu_eff by 3 % (its typical block error).
+pub const STEADY_PHI_DRIFT: f64 = 2e-3;
+pub const STEADY_MU_DRIFT: f64 = 0.03;
+
+/// One probe of the transient.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+struct Probe {
+    strain: f64,
+    phi: f64,
+    tau_pa: f64,
+    sigma_pa: f64,
+    tau_wall_diff_pa: f64,
+    sigma_wall_diff_pa: f64,
+}
 
 /// One row of sweep.csv.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -38,6 +65,20 @@ pub struct SweepRow {
     pub mu_eff_bulk: f64,
     pub tau_bulk_pa: f64,
     pub sigma_bulk_pa: f64,
+    /// Fitted change of mu_eff and phi across the measurement window (block-mean slope).
+    #[serde(default)]
+    pub mu_eff_drift: f64,
+    #[serde(default)]
+    pub phi_drift: f64,
+    /// Measurement windows run: a window that fails the steady tests is discarded as
+    /// transient and a new one started, while the strain stays within max_transient_strain.
+    #[serde(default)]
+    pub measurement_windows: u32,
+    /// Mean (top - bottom) / mean wall stress over the window: zero in a steady state.
+    #[serde(default)]
+    pub tau_wall_imbalance: f64,
+    #[serde(default)]
+    pub sigma_wall_imbalance: f64,
     pub phi: f64,
     pub phi_stderr: f64,
     pub strain: f64,
@@ -94,8 +135,8 @@ struct Driver {
     strain: f64,
     /// End of the transient window (grows with the adaptive transient).
     transient_end: f64,
-    /// (strain, phi) probes of the transient, for the adaptive end.
-    phi_probes: Vec<(f64, f64)>,
+    /// Probes of the transient, for the adaptive end.
+    probes: Vec<Probe>,
     next_phi_probe: f64,
     next_sample: f64,
     next_control: f64,
@@ -103,6 +144,8 @@ struct Driver {
     control_rates: Vec<f64>,
     samples: Vec<Sample>,
     profile: Option<Profile>,
+    /// Measurement windows started (the last one is the one reported).
+    windows: u32,
     wall_s: f64,
 }
 
@@ -113,24 +156,109 @@ struct PointCheckpoint {
     driver: Driver,
 }
 
-/// Whether the mean phi of the probes in (end - 0.25, end] differs from that in
-/// (end - 0.5, end - 0.25] by more than [`TRANSIENT_PHI_DRIFT`].
-fn phi_drifts(probes: &[(f64, f64)], end: f64) -> bool {
-    let mean = |lo: f64, hi: f64| {
-        let v: Vec<f64> = probes
-            .iter()
-            .filter(|(s, _)| *s > lo && *s <= hi)
-            .map(|p| p.1)
-            .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-    };
-    match (
-        mean(end - 0.5, end - 0.25),
-        mean(end - 0.25, end + PHI_PROBE_STRAIN),
+/// Mean of `f` over the probes with strain in (lo, hi]; None when there are none.
+fn probe_mean(probes: &[Probe], lo: f64, hi: f64, f: impl Fn(&Probe) -> f64) -> Option<f64> {
+    let v: Vec<f64> = probes
+        .iter()
+        .filter(|p| p.strain > lo && p.strain <= hi)
+        .map(f)
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// Whether the transient ending at `end` is unfinished (rules at [`TRANSIENT_PHI_DRIFT`]).
+fn transient_unfinished(probes: &[Probe], end: f64) -> bool {
+    let hi = end + PHI_PROBE_STRAIN;
+    let phi_drift = match (
+        probe_mean(probes, end - 0.5, end - 0.25, |p| p.phi),
+        probe_mean(probes, end - 0.25, hi, |p| p.phi),
     ) {
         (Some(a), Some(b)) => (b - a).abs() > TRANSIENT_PHI_DRIFT,
         _ => false,
+    };
+    let unbalanced = |diff: fn(&Probe) -> f64, value: fn(&Probe) -> f64| {
+        // Only once a whole unit of strain has been probed.
+        if probes
+            .first()
+            .is_none_or(|p| p.strain > end - 1.0 + PHI_PROBE_STRAIN)
+        {
+            return false;
+        }
+        match (
+            probe_mean(probes, end - 1.0, hi, diff),
+            probe_mean(probes, end - 1.0, hi, value),
+        ) {
+            (Some(d), Some(v)) => d.abs() > TRANSIENT_WALL_IMBALANCE * v.abs(),
+            _ => false,
+        }
+    };
+    phi_drift
+        || unbalanced(|p| p.sigma_wall_diff_pa, |p| p.sigma_pa)
+        || unbalanced(|p| p.tau_wall_diff_pa, |p| p.tau_pa)
+}
+
+/// Reduction of one measurement window.
+struct WindowStats {
+    mu: f64,
+    mu_se: f64,
+    mu_drift: f64,
+    phi: f64,
+    phi_se: f64,
+    phi_drift: f64,
+    rate: f64,
+    sigma: f64,
+    tau_bulk: f64,
+    sigma_bulk: f64,
+    tau_imbalance: f64,
+    sigma_imbalance: f64,
+    /// No drift of mu_eff or phi that matters, and momentum balance (the walls agree).
+    steady: bool,
+}
+
+/// mu_eff = <tau> / <sigma> per block (block error over the block ratios), phi, the profile
+/// shear rate, the bulk-tensor cross-check and the steadiness tests of one window.
+fn window_stats(samples: &[Sample], blocks: usize) -> WindowStats {
+    let col = |f: fn(&Sample) -> f64| samples.iter().map(f).collect::<Vec<f64>>();
+    let (_, _, tau_blocks) = block_stats(&col(|s| s.tau_pa), blocks);
+    let (sigma, _, sigma_blocks) = block_stats(&col(|s| s.sigma_pa), blocks);
+    let mu_blocks: Vec<f64> = tau_blocks
+        .iter()
+        .zip(&sigma_blocks)
+        .map(|(t, s)| t / s)
+        .collect();
+    let (mu, mu_se, _) = block_stats(&mu_blocks, mu_blocks.len());
+    let (phi, phi_se, phi_blocks) = block_stats(&col(|s| s.phi), blocks);
+    let (rate, _, _) = block_stats(&col(|s| s.shear_rate_1_s), blocks);
+    let mean =
+        |f: fn(&Sample) -> f64| samples.iter().map(f).sum::<f64>() / samples.len().max(1) as f64;
+    let tau = mean(|s| s.tau_pa);
+    let (tau_diff, _, tau_diff_blocks) = block_stats(&col(|s| s.tau_wall_diff_pa), blocks);
+    let (sigma_diff, _, sigma_diff_blocks) = block_stats(&col(|s| s.sigma_wall_diff_pa), blocks);
+    let steady = !drifts(&mu_blocks, STEADY_MU_DRIFT * mu.abs())
+        && !drifts(&phi_blocks, STEADY_PHI_DRIFT)
+        && walls_balanced(&tau_diff_blocks, tau)
+        && walls_balanced(&sigma_diff_blocks, sigma);
+    WindowStats {
+        mu,
+        mu_se,
+        mu_drift: window_drift(&mu_blocks),
+        phi,
+        phi_se,
+        phi_drift: window_drift(&phi_blocks),
+        rate,
+        sigma,
+        tau_bulk: mean(|s| s.tau_bulk_pa),
+        sigma_bulk: mean(|s| s.sigma_bulk_pa),
+        tau_imbalance: tau_diff / tau,
+        sigma_imbalance: sigma_diff / sigma,
+        steady,
     }
+}
+
+/// Speed cap of the loaded wall during compression (see COMPRESSION_INERTIAL_NUMBER).
+pub fn compression_speed(cfg: &FineConfig, sigma_pa: f64) -> f64 {
+    COMPRESSION_INERTIAL_NUMBER * cfg.gap_m() * (sigma_pa / cfg.density_kg_m3).sqrt()
+        / cfg.diameter_mean_m
 }
 
 /// Outcome of [`run_point`]: finished, or stopped on request (simulated kill).
@@ -177,7 +305,7 @@ pub fn run_point(
                     v_wall: p.v_wall_m_s,
                     strain: 0.0,
                     transient_end: cfg.transient_strain,
-                    phi_probes: Vec::new(),
+                    probes: Vec::new(),
                     next_phi_probe: 0.0,
                     next_sample: cfg.transient_strain,
                     next_control: CONTROL_STRAIN,
@@ -185,6 +313,7 @@ pub fn run_point(
                     control_rates: Vec::new(),
                     samples: Vec::new(),
                     profile: None,
+                    windows: 1,
                     wall_s: 0.0,
                 },
             )
@@ -195,13 +324,14 @@ pub fn run_point(
     let t_inertial = d * (cfg.density_kg_m3 / p.sigma_pa).sqrt();
     let chunk_steps = ((t_inertial / sim.dt).ceil() as u64).max(1);
     // The loaded top wall descends no faster than this during compression.
-    let v_cap =
-        COMPRESSION_INERTIAL_NUMBER * cfg.gap_m() * (p.sigma_pa / cfg.density_kg_m3).sqrt() / d;
+    let v_cap = compression_speed(cfg, p.sigma_pa);
     // Slip control for (I, J) targets: rough walls slip, so the bulk shear rate falls short
     // of v_wall / gap (by 5x at I = 0.3 in a 10 d gap). During the transient window, every
     // CONTROL_STRAIN the wall speed is scaled by (target rate / measured bulk rate)^0.7
-    // (bounded per step to [0.5, 2] and in total to [0.5, 3] x nominal); it is frozen for
-    // the measurement window. The row records the speed used and the I actually measured.
+    // (bounded per step to [0.5, 2] and in total to [0.5, 3] x nominal); it is frozen after
+    // the nominal `transient_strain`, so that an adaptive extension relaxes the packing at a
+    // fixed wall speed (every correction kicks the packing: measured at I = 0.24, correcting
+    // up to a strain of 10 left the walls' shear stresses 46 % apart). The row records the speed used and the I actually measured.
     let target_rate = p
         .target_inertial_number
         .map(|i| i / (d * (cfg.density_kg_m3 / p.sigma_pa).sqrt()));
@@ -252,7 +382,22 @@ pub fn run_point(
             }
             Phase::Shear => {
                 if dr.strain >= total(&dr) {
-                    break;
+                    // A window that is not steady was still transient: start a new one,
+                    // as long as the new window starts within max_transient_strain.
+                    let restart = cfg.max_transient_strain > cfg.transient_strain
+                        && dr.strain <= cfg.max_transient_strain + 1e-12
+                        && !window_stats(&dr.samples, cfg.blocks).steady;
+                    if !restart {
+                        break;
+                    }
+                    dr.transient_end = dr.strain;
+                    dr.next_sample = dr.strain;
+                    dr.samples.clear();
+                    // The new window starts at once (no transient rule on stale probes).
+                    dr.probes.clear();
+                    dr.next_phi_probe = dr.strain;
+                    dr.profile = dr.profile.as_ref().map(Profile::cleared);
+                    dr.windows += 1;
                 }
                 sim.step()?;
                 steps_this_run += 1;
@@ -260,12 +405,12 @@ pub fn run_point(
                 dr.strain += dr.v_wall * sim.dt / (z_hi - z_lo);
                 if let Some(target) = target_rate {
                     // Sample the bulk rate ten times per control window, skipping its first 20 %.
-                    if dr.strain < dr.transient_end && dr.strain >= dr.next_control_sample {
+                    if dr.strain < cfg.transient_strain && dr.strain >= dr.next_control_sample {
                         dr.control_rates
                             .push(sample(&sim, area, 2.0 * d, d, dr.strain).shear_rate_1_s);
                         dr.next_control_sample += 0.1 * CONTROL_STRAIN;
                     }
-                    if dr.strain >= dr.next_control && dr.strain < dr.transient_end {
+                    if dr.strain >= dr.next_control && dr.strain < cfg.transient_strain {
                         let measured = dr.control_rates.iter().sum::<f64>()
                             / dr.control_rates.len().max(1) as f64;
                         if measured > 0.0 {
@@ -280,19 +425,28 @@ pub fn run_point(
                         dr.next_control_sample = dr.next_control - 0.8 * CONTROL_STRAIN;
                     }
                 }
-                if let Some(max_t) = cfg.max_transient_strain {
+                let max_t = cfg.max_transient_strain;
+                if max_t > cfg.transient_strain {
                     if dr.samples.is_empty() && dr.strain >= dr.next_phi_probe {
-                        // phi only: the full sample (bulk stress over every pair) is not needed.
-                        let phi = bulk_phi(&sim, area, 2.0 * d);
-                        dr.phi_probes.push((dr.strain, phi));
-                        // Only the last 0.5 strain before the (growing) end is ever read.
-                        let keep_from = dr.transient_end - 0.5;
-                        dr.phi_probes.retain(|(s, _)| *s > keep_from);
+                        // phi and the wall forces only: the full sample (bulk stress over
+                        // every pair) is not needed.
+                        let (tt, tb, st, sb) = wall_stresses(&sim, area);
+                        dr.probes.push(Probe {
+                            strain: dr.strain,
+                            phi: bulk_phi(&sim, area, 2.0 * d),
+                            tau_pa: 0.5 * (tt + tb),
+                            sigma_pa: 0.5 * (st + sb),
+                            tau_wall_diff_pa: tt - tb,
+                            sigma_wall_diff_pa: st - sb,
+                        });
+                        // Only the last unit of strain before the (growing) end is ever read.
+                        let keep_from = dr.transient_end - 1.0;
+                        dr.probes.retain(|p| p.strain > keep_from);
                         dr.next_phi_probe += PHI_PROBE_STRAIN;
                     }
                     if dr.samples.is_empty()
                         && dr.strain >= dr.next_sample
-                        && phi_drifts(&dr.phi_probes, dr.transient_end)
+                        && transient_unfinished(&dr.probes, dr.transient_end)
                         && dr.transient_end + TRANSIENT_EXTENSION <= max_t + 1e-12
                     {
                         dr.transient_end += TRANSIENT_EXTENSION;
@@ -342,29 +496,15 @@ pub fn run_point(
         transient_end,
         samples,
         profile,
+        windows,
         ..
     } = dr.clone();
     let profile = profile.expect("profile exists in the shear phase");
 
-    let taus: Vec<f64> = samples.iter().map(|s| s.tau_pa).collect();
-    let sigmas: Vec<f64> = samples.iter().map(|s| s.sigma_pa).collect();
-    let phis: Vec<f64> = samples.iter().map(|s| s.phi).collect();
-    let rates: Vec<f64> = samples.iter().map(|s| s.shear_rate_1_s).collect();
-    let (_, _, tau_blocks) = block_stats(&taus, cfg.blocks);
-    let (sigma_m, _, sigma_blocks) = block_stats(&sigmas, cfg.blocks);
-    let mu_blocks: Vec<f64> = tau_blocks
-        .iter()
-        .zip(&sigma_blocks)
-        .map(|(t, s)| t / s)
-        .collect();
-    let (mu, mu_se, _) = block_stats(&mu_blocks, mu_blocks.len());
-    let (phi, phi_se, phi_blocks) = block_stats(&phis, cfg.blocks);
-    let (rate, _, _) = block_stats(&rates, cfg.blocks);
-    let mean = |f: &dyn Fn(&Sample) -> f64| {
-        samples.iter().map(f).sum::<f64>() / samples.len().max(1) as f64
-    };
-    let (tau_bulk, sigma_bulk) = (mean(&|s| s.tau_bulk_pa), mean(&|s| s.sigma_bulk_pa));
-    let steady = settled && is_steady(&mu_blocks) && is_steady(&phi_blocks);
+    let w = window_stats(&samples, cfg.blocks);
+    let (mu, mu_se, phi, phi_se, rate, sigma_m) = (w.mu, w.mu_se, w.phi, w.phi_se, w.rate, w.sigma);
+    let (tau_bulk, sigma_bulk) = (w.tau_bulk, w.sigma_bulk);
+    let steady = settled && w.steady;
     let rate_abs = rate.abs().max(f64::MIN_POSITIVE);
     let i_num = rate_abs * d * (cfg.density_kg_m3 / sigma_m.max(f64::MIN_POSITIVE)).sqrt();
     let j_num = p.eta_fl_pa_s * rate_abs / sigma_m;
@@ -384,10 +524,15 @@ pub fn run_point(
         mu_eff_bulk: tau_bulk / sigma_bulk,
         tau_bulk_pa: tau_bulk,
         sigma_bulk_pa: sigma_bulk,
+        mu_eff_drift: w.mu_drift,
+        phi_drift: w.phi_drift,
+        tau_wall_imbalance: w.tau_imbalance,
+        sigma_wall_imbalance: w.sigma_imbalance,
+        measurement_windows: windows,
         phi,
         phi_stderr: phi_se,
         strain,
-        transient_strain_used: cfg.max_transient_strain.map(|_| transient_end),
+        transient_strain_used: Some(transient_end),
         steady,
         steps: sim.step,
         wall_s: wall_s0 + start.elapsed().as_secs_f64(),
@@ -413,28 +558,71 @@ pub fn run_point(
 mod adaptive_transient_tests {
     use super::*;
 
-    fn probes(f: impl Fn(f64) -> f64) -> Vec<(f64, f64)> {
-        (0..=40)
-            .map(|k| k as f64 * PHI_PROBE_STRAIN)
-            .map(|s| (s, f(s)))
-            .collect()
+    fn probes(f: impl Fn(f64) -> Probe) -> Vec<Probe> {
+        (0..=40).map(|k| f(k as f64 * PHI_PROBE_STRAIN)).collect()
+    }
+
+    fn balanced(strain: f64, phi: f64) -> Probe {
+        Probe {
+            strain,
+            phi,
+            tau_pa: 30.0,
+            sigma_pa: 100.0,
+            tau_wall_diff_pa: 0.0,
+            sigma_wall_diff_pa: 0.0,
+        }
+    }
+
+    /// +-1 alternating with the probe index.
+    fn alt(s: f64) -> f64 {
+        if ((s / PHI_PROBE_STRAIN).round() as i64) % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        }
     }
 
     #[test]
     fn drift_is_found_and_a_steady_phi_is_not() {
         // Dilating by 0.1 per unit strain (a viscous point early on): the halves differ by 0.025.
-        assert!(phi_drifts(&probes(|s| 0.58 - 0.1 * s), 1.0));
-        // Steady with +-5e-4 alternating scatter.
-        assert!(!phi_drifts(
-            &probes(|s| 0.6
-                + if ((s / PHI_PROBE_STRAIN).round() as i64) % 2 == 0 {
-                    5e-4
-                } else {
-                    -5e-4
-                }),
+        assert!(transient_unfinished(
+            &probes(|s| balanced(s, 0.58 - 0.1 * s)),
             1.0
         ));
-        // No probes in a half: no decision to extend.
-        assert!(!phi_drifts(&[], 1.0));
+        // Steady with +-5e-4 alternating scatter.
+        assert!(!transient_unfinished(
+            &probes(|s| balanced(s, 0.6 + 5e-4 * alt(s))),
+            1.0
+        ));
+        // No probes: no decision to extend.
+        assert!(!transient_unfinished(&[], 1.0));
+    }
+
+    #[test]
+    fn sloshing_is_found_and_balanced_noise_is_not() {
+        // Bottom wall at 60 % of the top's (mean sigma 80, diff 40): unfinished.
+        let slosh = probes(|s| Probe {
+            sigma_pa: 80.0,
+            sigma_wall_diff_pa: 40.0,
+            ..balanced(s, 0.4)
+        });
+        assert!(transient_unfinished(&slosh, 1.0));
+        // A 10 % shear imbalance is within the rule; 40 % is not.
+        let shear = |x: f64| {
+            probes(move |s| Probe {
+                tau_wall_diff_pa: x * 30.0,
+                ..balanced(s, 0.4)
+            })
+        };
+        assert!(!transient_unfinished(&shear(0.1), 1.0));
+        assert!(transient_unfinished(&shear(0.4), 1.0));
+        // Large instantaneous differences that cancel over the unit strain: finished.
+        let noisy = probes(|s| Probe {
+            sigma_wall_diff_pa: 80.0 * alt(s),
+            ..balanced(s, 0.4)
+        });
+        assert!(!transient_unfinished(&noisy, 1.0));
+        // Less than a unit of strain probed: the balance rule does not decide.
+        assert!(!transient_unfinished(&slosh[20..], 1.0));
     }
 }

@@ -27,13 +27,20 @@ pub struct SweepOptions {
 
 pub const CODE_VERSION: &str = concat!("shear-cell ", env!("CARGO_PKG_VERSION"));
 
+/// Version of what a point computes (cell, driver, measurement). It is part of every
+/// point's input hash, so bumping it reruns finished points: bump it with any change that
+/// changes a point's numbers. (A digest of the source would rerun hour-long sweeps on a
+/// comment edit.) 1: random wall layers. 2: the same with holes filled (leak-proof), the
+/// momentum-balance rule in the adaptive transient (on by default) and in the steady flag.
+pub const MODEL_VERSION: u32 = 2;
+
 /// SHA-256 of everything that determines a point's result.
 pub fn input_hash(cfg: &FineConfig, p: &ResolvedPoint) -> String {
     let mut c = cfg.clone();
     c.point.clear();
     c.target.clear();
     c.name.clear();
-    let v = serde_json::json!({ "code": CODE_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p });
+    let v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p });
     sha256_bytes(v.to_string().as_bytes())
 }
 
@@ -58,6 +65,8 @@ fn write_point(dir: &Path, o: &PointOutcome) -> Result<()> {
             "gap_m",
             "tau_bulk_pa",
             "sigma_bulk_pa",
+            "tau_wall_diff_pa",
+            "sigma_wall_diff_pa",
         ])?;
         for s in &o.samples {
             w.write_record(
@@ -72,6 +81,8 @@ fn write_point(dir: &Path, o: &PointOutcome) -> Result<()> {
                     s.gap_m,
                     s.tau_bulk_pa,
                     s.sigma_bulk_pa,
+                    s.tau_wall_diff_pa,
+                    s.sigma_wall_diff_pa,
                 ]
                 .map(|v| v.to_string()),
             )?;
@@ -236,6 +247,7 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
     let prov = serde_json::json!({
         "code_version": CODE_VERSION,
         "engine_version": dem::CODE_VERSION,
+        "model_version": MODEL_VERSION,
         "config_file": config_path.display().to_string(),
         "config_sha256": sha256_bytes(text.as_bytes()),
         "preset": opts.preset,
@@ -247,6 +259,7 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
             "particle_count": cfg.particle_count,
             "transient_strain": cfg.transient_strain,
             "measure_strain": cfg.measure_strain,
+            "max_transient_strain": cfg.max_transient_strain,
             "note": "per-point youngs_modulus_pa and stiffness_number are in sweep.csv",
         },
         "points_in_config": all.len(),

@@ -63,6 +63,10 @@ fn small_sweep_columns_trends_and_skip() {
         "wall_s",
         "youngs_modulus_pa",
         "stiffness_number",
+        "transient_strain_used",
+        "tau_wall_imbalance",
+        "sigma_wall_imbalance",
+        "phi_drift",
     ] {
         assert!(header.contains(&c), "sweep.csv lacks {c}");
     }

@@ -1,0 +1,347 @@
+//! The `[coarse]` and `[[binder]]` sections of `pipeline.toml` (issue 6). Units are in every
+//! key; the gyration angle and rate are given in the units the standard uses (deg, rpm) and
+//! converted here, at the edge.
+use crate::mix::MixDesign;
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoarseConfig {
+    #[serde(default = "default_name")]
+    pub name: String,
+    #[serde(default = "one")]
+    pub seed: u64,
+    /// Closure file (path relative to the config file): any valid one, e.g. the paper's
+    /// transcribed Table 2 or the one `make fit` writes.
+    pub closure_file: String,
+    #[serde(default)]
+    pub eta_mapping: gsr::EtaMapping,
+    /// Mould inside diameter (AASHTO T 312: 150 mm, or 100 mm).
+    #[serde(default = "mould")]
+    pub mould_diameter_m: f64,
+    /// External angle 1.25 deg (the original specification and the paper); the current
+    /// specification's internal angle is 1.16 deg.
+    #[serde(default = "angle")]
+    pub gyration_angle_deg: f64,
+    #[serde(default = "rpm")]
+    pub gyration_rate_rpm: f64,
+    #[serde(default = "pressure")]
+    pub pressure_pa: f64,
+    #[serde(default = "gyrations")]
+    pub gyrations: u32,
+    /// Mix mass of the specimen (coarse + FAM); about 4.7 kg for 150 x 115 mm.
+    pub specimen_mass_kg: f64,
+    pub mix: MixDesign,
+    #[serde(default)]
+    pub levers: Levers,
+    #[serde(default = "restitution")]
+    pub restitution: f64,
+    #[serde(default = "friction")]
+    pub friction: f64,
+    /// Young's modulus of the aggregate (Table 1, granite) and of the steel mould.
+    #[serde(default = "e_granite")]
+    pub youngs_modulus_pa: f64,
+    #[serde(default = "e_steel")]
+    pub mould_youngs_modulus_pa: f64,
+    #[serde(default = "safety")]
+    pub dt_safety: f64,
+    /// Filling ends when the kinetic energy falls below this fraction of M g <d>.
+    #[serde(default = "settle")]
+    pub settle_energy_fraction: f64,
+    /// Gyrations over which the pressure is ramped up before the gyration starts.
+    #[serde(default = "ramp")]
+    pub ramp_gyrations: f64,
+}
+
+/// The scaling levers (DESIGN.md section 3), recorded in every output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Levers {
+    /// E used = youngs_modulus_pa / stiffness_reduction (and the mould's likewise).
+    #[serde(default = "reduction")]
+    pub stiffness_reduction: f64,
+    /// Gyration rate used = gyration_rate_rpm x gyration_speedup; eta_fl is divided by it
+    /// so the viscous number J stays that of the real rate.
+    #[serde(default = "speedup")]
+    pub gyration_speedup: f64,
+    /// Bound on the estimated mean overlap (p / E)^(2/3) as a fraction of d.
+    #[serde(default = "overlap")]
+    pub max_overlap_fraction: f64,
+    /// Bound on the nominal inertial number angle x rate x <d> sqrt(rho / p).
+    #[serde(default = "inertial")]
+    pub max_inertial_number: f64,
+    /// Run outside the bounds (recorded).
+    #[serde(default)]
+    pub force: bool,
+}
+
+impl Default for Levers {
+    fn default() -> Self {
+        Levers {
+            stiffness_reduction: reduction(),
+            gyration_speedup: speedup(),
+            max_overlap_fraction: overlap(),
+            max_inertial_number: inertial(),
+            force: false,
+        }
+    }
+}
+
+fn reduction() -> f64 {
+    10.0
+}
+fn speedup() -> f64 {
+    50.0
+}
+fn overlap() -> f64 {
+    0.005
+}
+fn inertial() -> f64 {
+    1e-3
+}
+fn restitution() -> f64 {
+    0.5
+}
+fn friction() -> f64 {
+    0.1
+}
+fn e_granite() -> f64 {
+    29e9
+}
+fn e_steel() -> f64 {
+    200e9
+}
+fn safety() -> f64 {
+    0.2
+}
+fn settle() -> f64 {
+    1e-4
+}
+fn ramp() -> f64 {
+    0.5
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Binder {
+    pub name: String,
+    /// Effective binder (+ GNP) viscosity at compaction temperature (Table 3: 135 C).
+    pub eta_fl_pa_s: f64,
+    #[serde(default)]
+    pub gnp_mass_percent: Option<f64>,
+}
+
+fn default_name() -> String {
+    "default".into()
+}
+fn one() -> u64 {
+    1
+}
+fn mould() -> f64 {
+    0.150
+}
+fn angle() -> f64 {
+    1.25
+}
+fn rpm() -> f64 {
+    30.0
+}
+fn pressure() -> f64 {
+    600e3
+}
+fn gyrations() -> u32 {
+    100
+}
+
+#[derive(Debug, Clone, Deserialize)]
+struct File {
+    coarse: Option<toml::Value>,
+    #[serde(default)]
+    binder: Vec<Binder>,
+    #[serde(flatten)]
+    _rest: toml::Table,
+}
+
+/// `[coarse]` (with `[coarse.preset.NAME]` overriding any of its keys) and the binders.
+pub fn load(text: &str, preset: Option<&str>) -> Result<(CoarseConfig, Vec<Binder>)> {
+    let file: File = toml::from_str(text).context("parsing the config")?;
+    let Some(toml::Value::Table(mut coarse)) = file.coarse else {
+        bail!("the config has no [coarse] section");
+    };
+    let presets = coarse.remove("preset");
+    if let Some(name) = preset {
+        let Some(p) = presets
+            .as_ref()
+            .and_then(|p| p.get(name))
+            .and_then(|p| p.as_table())
+        else {
+            bail!("no [coarse.preset.{name}] in the config");
+        };
+        for (k, v) in p {
+            match (coarse.get_mut(k), v) {
+                // A preset may override single keys of [coarse.mix].
+                (Some(toml::Value::Table(base)), toml::Value::Table(over)) => {
+                    for (k2, v2) in over {
+                        base.insert(k2.clone(), v2.clone());
+                    }
+                }
+                _ => {
+                    coarse.insert(k.clone(), v.clone());
+                }
+            }
+        }
+    }
+    let cfg: CoarseConfig = toml::Value::Table(coarse)
+        .try_into()
+        .context("reading [coarse]")?;
+    cfg.validate()?;
+    if file.binder.is_empty() {
+        bail!("the config has no [[binder]] entry");
+    }
+    let mut names = std::collections::BTreeSet::new();
+    for (k, b) in file.binder.iter().enumerate() {
+        if !(b.eta_fl_pa_s.is_finite() && b.eta_fl_pa_s > 0.0) {
+            bail!(
+                "binder[{k}].eta_fl_pa_s must be > 0 (Pa s; 240 cP = 0.24), got {}",
+                b.eta_fl_pa_s
+            );
+        }
+        let ok = !b.name.is_empty()
+            && b.name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "._-".contains(c));
+        if !ok {
+            bail!("binder[{k}].name must be non-empty and only letters, digits, '.', '_', '-' (it names files), got {:?}", b.name);
+        }
+        if !names.insert(b.name.clone()) {
+            bail!("binder[{k}].name {:?} appears twice", b.name);
+        }
+    }
+    Ok((cfg, file.binder))
+}
+
+impl CoarseConfig {
+    pub fn validate(&self) -> Result<()> {
+        let pos = |v: f64, f: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                bail!("coarse.{f} must be > 0, got {v}")
+            }
+        };
+        pos(self.mould_diameter_m, "mould_diameter_m")?;
+        pos(self.gyration_rate_rpm, "gyration_rate_rpm")?;
+        pos(self.pressure_pa, "pressure_pa")?;
+        pos(self.specimen_mass_kg, "specimen_mass_kg")?;
+        if !(self.gyration_angle_deg > 0.0 && self.gyration_angle_deg < 10.0) {
+            bail!(
+                "coarse.gyration_angle_deg must be in (0, 10), got {}",
+                self.gyration_angle_deg
+            );
+        }
+        if self.gyrations == 0 {
+            bail!("coarse.gyrations must be >= 1");
+        }
+        pos(self.youngs_modulus_pa, "youngs_modulus_pa")?;
+        pos(self.mould_youngs_modulus_pa, "mould_youngs_modulus_pa")?;
+        pos(self.settle_energy_fraction, "settle_energy_fraction")?;
+        pos(self.ramp_gyrations, "ramp_gyrations")?;
+        if !(self.dt_safety > 0.0 && self.dt_safety <= 1.0) {
+            bail!("coarse.dt_safety must be in (0, 1], got {}", self.dt_safety);
+        }
+        if !(self.restitution > 0.0 && self.restitution <= 1.0) {
+            bail!(
+                "coarse.restitution must be in (0, 1], got {}",
+                self.restitution
+            );
+        }
+        if !(self.friction >= 0.0 && self.friction.is_finite()) {
+            bail!("coarse.friction must be >= 0, got {}", self.friction);
+        }
+        let l = &self.levers;
+        if !(l.stiffness_reduction >= 1.0 && l.stiffness_reduction.is_finite()) {
+            bail!(
+                "coarse.levers.stiffness_reduction must be >= 1, got {}",
+                l.stiffness_reduction
+            );
+        }
+        if !(l.gyration_speedup >= 1.0 && l.gyration_speedup.is_finite()) {
+            bail!(
+                "coarse.levers.gyration_speedup must be >= 1, got {}",
+                l.gyration_speedup
+            );
+        }
+        pos(l.max_overlap_fraction, "levers.max_overlap_fraction")?;
+        pos(l.max_inertial_number, "levers.max_inertial_number")?;
+        self.mix.validate()?;
+        let dmax = self.mix.sieves_m[0];
+        if self.mould_diameter_m < 4.0 * dmax {
+            bail!(
+                "coarse.mould_diameter_m = {} must be at least 4 x the largest sieve ({dmax} m)",
+                self.mould_diameter_m
+            );
+        }
+        Ok(())
+    }
+
+    pub fn gyration_angle_rad(&self) -> f64 {
+        self.gyration_angle_deg.to_radians()
+    }
+
+    pub fn gyration_rate_rad_s(&self) -> f64 {
+        self.gyration_rate_rpm * 2.0 * std::f64::consts::PI / 60.0
+    }
+}
+
+/// The regime the levers give, and whether it is inside the bounds.
+#[derive(Debug, Clone, Serialize)]
+pub struct Regime {
+    pub youngs_modulus_pa: f64,
+    pub overlap_fraction_estimate: f64,
+    pub gyration_rate_rad_s: f64,
+    pub inertial_number_estimate: f64,
+    pub forced: bool,
+}
+
+impl CoarseConfig {
+    /// Levers applied: E, the overlap (p / E)^(2/3), the gyration rate and the nominal
+    /// inertial number angle x rate x <d> sqrt(rho / p); outside the bounds it is refused
+    /// unless `levers.force` (then recorded as forced).
+    pub fn regime(&self, mean_diameter_m: f64) -> Result<Regime> {
+        let l = &self.levers;
+        let e = self.youngs_modulus_pa / l.stiffness_reduction;
+        let overlap = (self.pressure_pa / e).powf(2.0 / 3.0);
+        let rate = self.gyration_rate_rad_s() * l.gyration_speedup;
+        let inertial = self.gyration_angle_rad()
+            * rate
+            * mean_diameter_m
+            * (self.mix.aggregate_density_kg_m3 / self.pressure_pa).sqrt();
+        let mut out = Vec::new();
+        if overlap > l.max_overlap_fraction {
+            out.push(format!(
+                "estimated overlap (p/E)^(2/3) = {overlap:.3e} above coarse.levers.max_overlap_fraction = {} (lower coarse.levers.stiffness_reduction = {})",
+                l.max_overlap_fraction, l.stiffness_reduction
+            ));
+        }
+        if inertial > l.max_inertial_number {
+            out.push(format!(
+                "inertial number {inertial:.3e} above coarse.levers.max_inertial_number = {} (lower coarse.levers.gyration_speedup = {})",
+                l.max_inertial_number, l.gyration_speedup
+            ));
+        }
+        if !out.is_empty() && !l.force {
+            bail!(
+                "{} (or set coarse.levers.force = true; it is recorded)",
+                out.join("; ")
+            );
+        }
+        Ok(Regime {
+            youngs_modulus_pa: e,
+            overlap_fraction_estimate: overlap,
+            gyration_rate_rad_s: rate,
+            inertial_number_estimate: inertial,
+            forced: !out.is_empty(),
+        })
+    }
+}

@@ -1,0 +1,11 @@
+//! The coarse scale (issue 6): the Superpave gyratory compactor. The `[coarse]` config and
+//! the mix design (which aggregate is simulated, the FAM coating and its closure inputs,
+//! `compactor mix`), the mould scene and a first gyration run (`compactor run`).
+pub mod config;
+pub mod mix;
+pub mod mould;
+pub mod outputs;
+pub mod report;
+pub mod run;
+
+pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));

@@ -1,0 +1,77 @@
+//! `compactor mix`: the mix design of the `[coarse]` config, its closure inputs per binder
+//! and the specimen's particle counts, checked before any simulation.
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    version,
+    about = "Coarse-scale DEM of the Superpave gyratory compactor (issue 6)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Mix design, coating and closure check per binder, particle counts.
+    Mix {
+        #[arg(long, default_value = "pipeline.toml")]
+        config: PathBuf,
+        #[arg(long)]
+        preset: Option<String>,
+    },
+    /// Compaction run per binder (all, or --binder NAME): DIR/<binder>.csv and provenance.
+    Run {
+        #[arg(long, default_value = "pipeline.toml")]
+        config: PathBuf,
+        #[arg(long)]
+        preset: Option<String>,
+        #[arg(long)]
+        binder: Option<String>,
+        #[arg(long, default_value = "results/compaction")]
+        out: PathBuf,
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<()> {
+    match Cli::parse().cmd {
+        Cmd::Mix { config, preset } => {
+            let text = std::fs::read_to_string(&config)
+                .with_context(|| format!("reading {}", config.display()))?;
+            let (cfg, binders) = compactor::config::load(&text, preset.as_deref())?;
+            let base = config.parent().unwrap_or(std::path::Path::new("."));
+            let closure_path = base.join(&cfg.closure_file);
+            let closure = gsr::closure_file::ClosureFile::load(&closure_path)
+                .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
+            print!("{}", compactor::report::report(&cfg, &binders, &closure)?);
+        }
+        Cmd::Run {
+            config,
+            preset,
+            binder,
+            out,
+            quiet,
+        } => {
+            compactor::outputs::run_all(
+                &config,
+                preset.as_deref(),
+                binder.as_deref(),
+                &out,
+                quiet,
+            )?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,206 @@
+//! One binder's compaction: fill, place the top plate, ramp the pressure, gyrate, and log
+//! one row per gyration (issue 6). This first version runs a whole binder in one go (no
+//! in-run checkpoints yet) and writes its outputs atomically at the end.
+use crate::config::{Binder, CoarseConfig, Regime};
+use crate::mix::MixSummary;
+use crate::mould::{scene_text, MouldGeometry};
+use anyhow::{bail, Context, Result};
+use dem::bodies::{Load, Orbit, Precession};
+use dem::simulation::Simulation;
+use dem::walls::Shape;
+use dem::Vec3;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// Wall indices in the scene (order of `mould::scene_text`).
+const MOULD: usize = 0;
+const BOTTOM: usize = 1;
+const TOP: usize = 2;
+/// Filling runs at least this long, at most `FILL_MAX_S`.
+const FILL_MIN_S: f64 = 0.05;
+const FILL_MAX_S: f64 = 5.0;
+
+/// One row of `<binder>.csv`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct GyrationRow {
+    pub gyration: u32,
+    pub time_s: f64,
+    pub height_m: f64,
+    pub phi_coarse: f64,
+    pub gmm_percent: f64,
+    pub air_voids_percent: f64,
+    /// Mean over the gyration of the bottom plate's contact force / mould area.
+    pub plate_pressure_pa: f64,
+    /// Mean overlap / mean diameter of the pairs in contact, at the end of the gyration.
+    pub mean_overlap_fraction: f64,
+    pub contacts_per_particle: f64,
+    pub wall_s: f64,
+}
+
+pub struct Outcome {
+    pub rows: Vec<GyrationRow>,
+    pub scene: String,
+    pub geometry: MouldGeometry,
+    pub particles: usize,
+    pub coarse_volume_m3: f64,
+    pub fill_time_s: f64,
+    pub dt_s: f64,
+}
+
+fn kinetic(sim: &Simulation) -> f64 {
+    let p = &sim.particles;
+    (0..p.len())
+        .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
+        .sum()
+}
+
+/// Mean overlap / mean diameter over contacting pairs, and contacts per particle.
+fn overlaps(sim: &Simulation) -> (f64, f64) {
+    let p = &sim.particles;
+    let shifts = sim.domain.shift_table();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for i in 0..p.len() {
+        for q in sim.pairs.row(i) {
+            let j = sim.pairs.partner[q] as usize;
+            let d = (p.pos[j] + shifts[sim.pairs.shift[q] as usize] - p.pos[i]).norm();
+            let ov = p.radius[i] + p.radius[j] - d;
+            if ov > 0.0 {
+                sum += ov / (p.radius[i] + p.radius[j]);
+                n += 1;
+            }
+        }
+    }
+    let mean = if n > 0 { sum / n as f64 } else { 0.0 };
+    (mean, 2.0 * n as f64 / p.len().max(1) as f64)
+}
+
+fn set_gyration(sim: &mut Simulation, tilt: f64, rate: f64, t0: f64) {
+    let phase = -rate * t0;
+    let pivot = [0.0, 0.0, 0.0];
+    sim.walls[MOULD].body.precession = Some(Precession {
+        tilt_rad: tilt,
+        rate_rad_s: rate,
+        phase_rad: phase,
+        pivot_m: pivot,
+    });
+    for w in [BOTTOM, TOP] {
+        sim.walls[w].body.orbit = Some(Orbit {
+            tilt_rad: tilt,
+            rate_rad_s: rate,
+            phase_rad: phase,
+            pivot_m: pivot,
+        });
+    }
+}
+
+pub fn run_binder(
+    cfg: &CoarseConfig,
+    mix: &MixSummary,
+    binder: &Binder,
+    regime: &Regime,
+    closure_path: &Path,
+    progress: &mut dyn FnMut(&GyrationRow),
+) -> Result<Outcome> {
+    let start = Instant::now();
+    let (scene, geom) = scene_text(cfg, mix, binder, regime, closure_path)?;
+    let sc = dem::scene::Scene::from_toml(&scene, &format!("mould of binder {}", binder.name))?;
+    let (mut sim, _) = sc
+        .build()
+        .with_context(|| format!("building the mould of binder {}", binder.name))?;
+    let p = &sim.particles;
+    let n = p.len();
+    let coarse_volume: f64 = p
+        .radius
+        .iter()
+        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
+    let mass: f64 = p.mass.iter().sum();
+    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n as f64;
+    // 1. Filling under gravity in the tilted, still mould.
+    let chunk = ((0.005 / sim.dt).ceil() as u64).max(1);
+    let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
+    loop {
+        for _ in 0..chunk {
+            sim.step()?;
+        }
+        if sim.time >= FILL_MIN_S && kinetic(&sim) < threshold {
+            break;
+        }
+        if sim.time > FILL_MAX_S {
+            bail!(
+                "binder {}: the mix did not settle within {FILL_MAX_S} s (kinetic energy {:.3e} J, \
+                 threshold {threshold:.3e} J = coarse.settle_energy_fraction x M g <d>)",
+                binder.name,
+                kinetic(&sim)
+            );
+        }
+    }
+    let fill_time = sim.time;
+    // 2. The top plate on the mix; the bottom plate loaded, ramped to the pressure.
+    let p = &sim.particles;
+    let z_top = (0..n)
+        .map(|i| p.pos[i].z + p.radius[i])
+        .fold(f64::MIN, f64::max);
+    sim.walls[TOP].shape = Shape::Plane {
+        point: Vec3::new(0.0, 0.0, z_top),
+        normal: Vec3::new(0.0, 0.0, -1.0),
+    };
+    let area = std::f64::consts::PI * geom.radius_m.powi(2);
+    let force = cfg.pressure_pa * area;
+    let rate = regime.gyration_rate_rad_s;
+    let period = 2.0 * std::f64::consts::PI / rate;
+    let steps_per_gyration = (period / sim.dt).round().max(1.0) as u64;
+    let ramp_steps = (cfg.ramp_gyrations * steps_per_gyration as f64).ceil() as u64;
+    for k in 0..ramp_steps {
+        let f = force * ((k + 1) as f64 / ramp_steps as f64);
+        sim.walls[BOTTOM].body.load = Some(Load {
+            force_n: [0.0, 0.0, f],
+            mass_kg: mass,
+        });
+        sim.step()?;
+    }
+    // 3. Gyrations.
+    let tilt = cfg.gyration_angle_rad();
+    let t0 = sim.time;
+    set_gyration(&mut sim, tilt, rate, t0);
+    let z_bottom0 = 0.0;
+    let mut rows = Vec::with_capacity(cfg.gyrations as usize);
+    for g in 1..=cfg.gyrations {
+        let mut pressure = 0.0;
+        for _ in 0..steps_per_gyration {
+            sim.step()?;
+            pressure += -sim.walls[BOTTOM].body.force.z / area;
+        }
+        let z_bottom = z_bottom0 + sim.walls[BOTTOM].body.displacement.z;
+        let height = z_top - z_bottom;
+        // Horizontal section of the tilted mould: an ellipse of area pi R^2 / cos(tilt).
+        let volume = area / tilt.cos() * height;
+        let phi = coarse_volume / volume;
+        let gmm = mix.gmm_percent(phi);
+        let (ov, z) = overlaps(&sim);
+        let row = GyrationRow {
+            gyration: g,
+            time_s: sim.time,
+            height_m: height,
+            phi_coarse: phi,
+            gmm_percent: gmm,
+            air_voids_percent: 100.0 - gmm,
+            plate_pressure_pa: pressure / steps_per_gyration as f64,
+            mean_overlap_fraction: ov,
+            contacts_per_particle: z,
+            wall_s: start.elapsed().as_secs_f64(),
+        };
+        progress(&row);
+        rows.push(row);
+    }
+    Ok(Outcome {
+        rows,
+        scene,
+        geometry: geom,
+        particles: n,
+        coarse_volume_m3: coarse_volume,
+        fill_time_s: fill_time,
+        dt_s: sim.dt,
+    })
+}

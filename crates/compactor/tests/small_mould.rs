@@ -1,0 +1,94 @@
+//! A small mould end to end (issue 6 "Tests and checks"): ~140 coarse spheres of 2.36-4.75
+//! mm in a 40 mm mould, 3 gyrations with the paper's closure: the plate pressure holds its
+//! set value within 2 % averaged over each gyration, the specimen height does not grow, the
+//! columns and the provenance are there, and a rerun with nothing changed is skipped.
+use std::path::Path;
+
+fn config(closure: &Path) -> String {
+    format!(
+        r#"
+[coarse]
+closure_file = "{}"
+mould_diameter_m = 0.04
+specimen_mass_kg = 0.02
+gyrations = 3
+[coarse.mix]
+sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
+passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
+binder_mass_fraction = 0.055
+binder_density_kg_m3 = 1030.0
+aggregate_density_kg_m3 = 2650.0
+coarse_min_m = 2.36e-3
+mastic_max_m = 0.3e-3
+[[binder]]
+name = "b240"
+eta_fl_pa_s = 0.24
+"#,
+        closure.display()
+    )
+}
+
+#[test]
+fn small_mould_compacts_under_its_pressure() {
+    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("pipeline.toml");
+    std::fs::write(&cfg, config(&closure)).unwrap();
+    let out = tmp.path().join("compaction");
+    compactor::outputs::run_all(&cfg, None, None, &out, true).unwrap();
+    let text = std::fs::read_to_string(out.join("b240.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for c in [
+        "gyration",
+        "time_s",
+        "height_m",
+        "phi_coarse",
+        "gmm_percent",
+        "air_voids_percent",
+        "wall_s",
+        "plate_pressure_pa",
+        "mean_overlap_fraction",
+    ] {
+        assert!(header.contains(&c), "b240.csv lacks {c}");
+    }
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        let p = r[col("plate_pressure_pa")];
+        assert!((p / 600e3 - 1.0).abs() < 0.02, "plate pressure {p} Pa");
+        let gmm = r[col("gmm_percent")];
+        assert!((gmm + r[col("air_voids_percent")] - 100.0).abs() < 1e-9);
+    }
+    let h: Vec<f64> = rows.iter().map(|r| r[col("height_m")]).collect();
+    eprintln!("heights {h:?}");
+    assert!(h[2] <= h[0], "the specimen grew: {h:?}");
+    let prov: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("b240.provenance.json")).unwrap())
+            .unwrap();
+    for k in [
+        "code_version",
+        "config_sha256",
+        "closure_file_sha256",
+        "seed",
+        "levers",
+        "regime",
+    ] {
+        assert!(!prov[k].is_null(), "provenance lacks {k}");
+    }
+    assert!(out.join("b240").join("scene.toml").exists());
+    // Nothing changed: skipped, file untouched.
+    let before = std::fs::metadata(out.join("b240.csv"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    compactor::outputs::run_all(&cfg, None, None, &out, true).unwrap();
+    let after = std::fs::metadata(out.join("b240.csv"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    assert_eq!(before, after);
+}
