@@ -1,8 +1,8 @@
-//! `compactor mix`: the mix design of the `[coarse]` config, its closure inputs per binder
-//! and the specimen's particle counts, checked before any simulation.
+//! `compactor mix|run`: thin command line over the library.
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 #[derive(Parser)]
 #[command(
@@ -10,6 +10,9 @@ use std::path::PathBuf;
     about = "Coarse-scale DEM of the Superpave gyratory compactor (issue 6)"
 )]
 struct Cli {
+    /// Worker threads (results are bit-identical for any count).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
     #[command(subcommand)]
     cmd: Cmd,
 }
@@ -38,15 +41,13 @@ enum Cmd {
     },
 }
 
-fn main() {
-    if let Err(e) = run() {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
-    }
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    dem::run_cli(cli.threads, || run(cli.cmd))
 }
 
-fn run() -> Result<()> {
-    match Cli::parse().cmd {
+fn run(cmd: Cmd) -> Result<()> {
+    match cmd {
         Cmd::Mix { config, preset } => {
             let text = std::fs::read_to_string(&config)
                 .with_context(|| format!("reading {}", config.display()))?;

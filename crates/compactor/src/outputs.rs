@@ -46,6 +46,7 @@ pub fn run_all(
     for b in chosen {
         let inputs = serde_json::json!({
             "code": crate::CODE_VERSION,
+            "model": crate::MODEL_VERSION,
             "engine": dem::CODE_VERSION,
             "coarse": cfg,
             "binder": b,
@@ -94,6 +95,7 @@ pub fn run_all(
         let prov = serde_json::json!({
             "code_version": crate::CODE_VERSION,
             "engine_version": dem::CODE_VERSION,
+            "model_version": crate::MODEL_VERSION,
             "config_file": config.display().to_string(),
             "config_sha256": sha256_bytes(text.as_bytes()),
             "preset": preset,

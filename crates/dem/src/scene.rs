@@ -17,6 +17,21 @@ use serde::{Deserialize, Serialize};
 
 pub const SCHEMA_VERSION: u32 = 1;
 
+/// Opening of a generated scene file (the drivers of shear-cell and compactor write one
+/// per run, so it can be rerun with `dem run`): a comment line, schema, seed, and the
+/// `[time]` and `[output]` sections of a driver-controlled run.
+pub fn generated_preamble(
+    comment: &str,
+    seed: u64,
+    dt_safety: f64,
+    impact_speed_m_s: f64,
+) -> String {
+    format!(
+        "# {comment}\nschema_version = {SCHEMA_VERSION}\nseed = {seed}\n\n[time]\nduration_s = 1.0\n\
+         dt_safety = {dt_safety}\nmax_impact_speed_m_s = {impact_speed_m_s:e}\n\n[output]\nprogress = false\n"
+    )
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
