@@ -12,9 +12,9 @@ build: ## Release build of every binary
 	$(CARGO) build --release --workspace
 
 pipeline: build ## The end-to-end pipeline (today: the fine-scale sweep and the dem examples; see README)
-	@echo "make pipeline: the compactor is not built yet (issues 6-7); closure-fit exists (make fit) but the"
-	@echo "quick sweep does not yet determine Eq. 8 (README, shear-cell validation), so it is not chained here."
-	@echo "Running what exists today: the shear-cell sweep (preset $(PRESET)) and the dem example scenes."
+	@echo "make pipeline: not yet end to end (issue 7): closure-fit exists (make fit) and the compactor has a"
+	@echo "first run (compactor run, hours on the default mould; README), neither is chained here yet."
+	@echo "Running: the shear-cell sweep (preset $(PRESET)) and the dem example scenes."
 	$(MAKE) fine
 	$(MAKE) examples
 

@@ -52,6 +52,9 @@ pub struct CoarseConfig {
     /// Gyrations over which the pressure is ramped up before the gyration starts.
     #[serde(default = "ramp")]
     pub ramp_gyrations: f64,
+    /// Densities (%Gmm) whose gyration counts the summary reports.
+    #[serde(default = "targets")]
+    pub summary_gmm_percent: Vec<f64>,
 }
 
 /// The scaling levers (DESIGN.md section 3), recorded in every output.
@@ -120,6 +123,9 @@ fn settle() -> f64 {
 }
 fn ramp() -> f64 {
     0.5
+}
+fn targets() -> Vec<f64> {
+    vec![89.0, 96.0]
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

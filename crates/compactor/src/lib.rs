@@ -2,6 +2,7 @@
 //! the mix design (which aggregate is simulated, the FAM coating and its closure inputs,
 //! `compactor mix`), the mould scene and a first gyration run (`compactor run`).
 pub mod config;
+pub mod curve;
 pub mod mix;
 pub mod mould;
 pub mod outputs;

@@ -127,5 +127,82 @@ pub fn run_all(
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
     }
+    write_summary(&cfg, &binders, out)
+}
+
+/// `DIR/summary.csv` over every binder of the config that has a curve: compaction slopes
+/// (%Gmm and phi_coarse per decade of N, least squares, standard errors) and the gyrations
+/// to each of `summary_gmm_percent`; with `summary.provenance.json` (each curve's SHA-256).
+fn write_summary(
+    cfg: &crate::config::CoarseConfig,
+    binders: &[crate::config::Binder],
+    out: &Path,
+) -> Result<()> {
+    let mut header = vec![
+        "binder".to_string(),
+        "eta_fl_pa_s".into(),
+        "gyrations".into(),
+        "gmm_slope_percent_per_decade".into(),
+        "gmm_slope_stderr".into(),
+        "phi_coarse_slope_per_decade".into(),
+        "phi_coarse_slope_stderr".into(),
+        "final_gmm_percent".into(),
+        "final_phi_coarse".into(),
+    ];
+    for t in &cfg.summary_gmm_percent {
+        header.push(format!("gyrations_to_{t}_gmm_percent"));
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header)?;
+    let mut hashes = serde_json::Map::new();
+    for b in binders {
+        let path = out.join(format!("{}.csv", b.name));
+        let Ok(bytes) = std::fs::read(&path) else {
+            continue;
+        };
+        hashes.insert(format!("{}.csv", b.name), sha256_bytes(&bytes).into());
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let rows: Vec<crate::run::GyrationRow> = r
+            .deserialize()
+            .collect::<std::result::Result<_, _>>()
+            .with_context(|| format!("reading {}", path.display()))?;
+        let n: Vec<f64> = rows.iter().map(|r| r.gyration as f64).collect();
+        let gmm: Vec<f64> = rows.iter().map(|r| r.gmm_percent).collect();
+        let phi: Vec<f64> = rows.iter().map(|r| r.phi_coarse).collect();
+        let f = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+        let sg = crate::curve::slope(&n, &gmm);
+        let sp = crate::curve::slope(&n, &phi);
+        let mut rec = vec![
+            b.name.clone(),
+            b.eta_fl_pa_s.to_string(),
+            rows.len().to_string(),
+            f(sg.map(|s| s.0)),
+            f(sg.map(|s| s.1)),
+            f(sp.map(|s| s.0)),
+            f(sp.map(|s| s.1)),
+            f(gmm.last().copied()),
+            f(phi.last().copied()),
+        ];
+        for t in &cfg.summary_gmm_percent {
+            rec.push(f(crate::curve::gyrations_to(&n, &gmm, *t)));
+        }
+        w.write_record(&rec)?;
+    }
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    // Unchanged curves: nothing is rewritten.
+    if std::fs::read(out.join("summary.csv")).ok().as_deref() == Some(bytes.as_slice()) {
+        return Ok(());
+    }
+    atomic_write(&out.join("summary.csv"), &bytes)?;
+    let prov = serde_json::json!({
+        "code_version": crate::CODE_VERSION,
+        "curves_sha256": hashes,
+        "summary_csv_sha256": sha256_bytes(&bytes),
+        "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",
+    });
+    atomic_write(
+        &out.join("summary.provenance.json"),
+        serde_json::to_string_pretty(&prov)?.as_bytes(),
+    )?;
     Ok(())
 }

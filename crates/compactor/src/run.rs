@@ -9,7 +9,7 @@ use dem::bodies::{Load, Orbit, Precession};
 use dem::simulation::Simulation;
 use dem::walls::Shape;
 use dem::Vec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
@@ -22,7 +22,7 @@ const FILL_MIN_S: f64 = 0.05;
 const FILL_MAX_S: f64 = 5.0;
 
 /// One row of `<binder>.csv`.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct GyrationRow {
     pub gyration: u32,
     pub time_s: f64,

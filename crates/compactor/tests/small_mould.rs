@@ -80,6 +80,12 @@ fn small_mould_compacts_under_its_pressure() {
         assert!(!prov[k].is_null(), "provenance lacks {k}");
     }
     assert!(out.join("b240").join("scene.toml").exists());
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary.starts_with("binder,eta_fl_pa_s,gyrations,gmm_slope_percent_per_decade"));
+    assert!(
+        summary.lines().nth(1).unwrap().starts_with("b240,0.24,3,"),
+        "{summary}"
+    );
     // Nothing changed: skipped, file untouched.
     let before = std::fs::metadata(out.join("b240.csv"))
         .unwrap()
