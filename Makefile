@@ -47,7 +47,7 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	mkdir -p $(VAL)/fine_fit
 	@# The fit is a record, not a gate: a refusal (e.g. Eq. 8 not identifiable) is written into show.txt.
 	./target/release/closure-fit fit --sweep $(VAL)/fine_collapse/all/sweep.csv $(VAL)/fine_dry/all/sweep.csv \
-	  --out $(VAL)/fine_fit/closure.toml --plots $(VAL)/fine_fit/plots --bootstrap 200 --include-unsteady --k-max 0.05 \
+	  --out $(VAL)/fine_fit/closure.toml --plots $(VAL)/fine_fit/plots --bootstrap 200 \
 	  > $(VAL)/fine_fit/show.txt.part 2>&1; echo "closure-fit exit status: $$?" >> $(VAL)/fine_fit/show.txt.part; \
 	  mv $(VAL)/fine_fit/show.txt.part $(VAL)/fine_fit/show.txt
 	python3 scripts/fine_validation_report.py $(VAL)

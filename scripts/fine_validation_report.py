@@ -70,11 +70,12 @@ def collapse_section(col, title):
             km = f(r, "k_number")
             L.append(f"| {kval(k):.0e} | {ratio.replace('r01','0.1').replace('r10','10').replace('r1','1')} | {f(r,'inertial_number'):.3g} | {km:.3e} | "
                      f"{f(r,'mu_eff'):.4f} +- {f(r,'mu_eff_stderr'):.4f} | {f(r,'mu_eff_bulk'):.4f} | {f(r,'phi'):.4f} +- {f(r,'phi_stderr'):.4f} | "
-                     f"{100*f(r,'tau_wall_imbalance'):+.0f} %, {100*f(r,'sigma_wall_imbalance'):+.0f} % | {r['transient_strain_used']} | {r['steady']} | {mu_eq8(km):.4f} |")
+                     f"{100*f(r,'tau_wall_imbalance'):+.0f} %, {100*f(r,'sigma_wall_imbalance'):+.0f} % | {f(r,'transient_strain_used'):.1f} | {r['steady']} | {mu_eq8(km):.4f} |")
         # Each point relative to Eq. 8 at its own measured K, so the spread between the ratios
-        # is not the K difference of the slip control; failed points (mu <= 0) left out.
+        # is not the K difference of the slip control; points not steady are left out.
         rel = [(f(g[q], "mu_eff") / mu_eq8(f(g[q], "k_number")), f(g[q], "mu_eff_stderr") / f(g[q], "mu_eff"),
-                abs(f(g[q], "mu_eff_bulk") / f(g[q], "mu_eff") - 1)) for q in g if f(g[q], "mu_eff") > 0]
+                abs(f(g[q], "mu_eff_bulk") / f(g[q], "mu_eff") - 1)) for q in g
+               if f(g[q], "mu_eff") > 0 and g[q]["steady"] == "true"]
         if len(rel) > 1:
             m = [x[0] for x in rel]
             spreads.append((kval(k), (max(m) - min(m)) / (sum(m) / len(m)), max(x[1] for x in rel), max(x[2] for x in rel), len(rel)))
@@ -84,7 +85,9 @@ def collapse_section(col, title):
     L.append("Scatter between the ratios at each K: each mu_eff divided by Eq. 8 (Table 2) at its own measured K, so that")
     L.append("the small K differences left by the slip control do not count as scatter; walls vs bulk is the largest")
     L.append("|mu_eff(bulk tensor) / mu_eff(walls) - 1| of the group (a homogeneous steady shear has 0):\n")
-    L.append("| target K | points | (max - min) / mean of mu_eff / Eq. 8 | largest relative standard error | walls vs bulk |")
+    L.append("Only steady points count; above I ~ 0.4 (J/I^2 = 0.1 at K >= 0.1, J/I^2 = 1 at K = 1) the packing is a dilute")
+    L.append("granular gas pressed against one wall (walls 200 % out of balance after a strain of 12): outside the cell's range.\n")
+    L.append("| target K | steady points | (max - min) / mean of mu_eff / Eq. 8 | largest relative standard error | walls vs bulk |")
     L.append("|---|---|---|---|---|")
     for k, sp, e, wb, n in spreads:
         L.append(f"| {k:.0e} | {n} | {100*sp:.1f} % | {100*e:.1f} % | {100*wb:.1f} % |")
@@ -101,12 +104,11 @@ if os.path.exists(show):
     L.append("## Fit of the validation data (closure-fit, dry + collapse sweeps)\n")
     L.append("`make validate` runs `closure-fit fit --sweep results/validation/fine_collapse/all/sweep.csv")
     L.append("results/validation/fine_dry/all/sweep.csv --out results/validation/fine_fit/closure.toml --plots")
-    L.append("results/validation/fine_fit/plots --bootstrap 200 --include-unsteady --k-max 0.05` (K <= 0.05: above it the")
-    L.append("cell's wall and bulk stresses disagree, see the collapse table). Its output:\n")
+    L.append("results/validation/fine_fit/plots --bootstrap 200` (every steady point; closure-fit drops the others). Its output:\n")
     L.append("```")
     L.append(open(show).read().rstrip())
     L.append("```\n")
-    pts = [r for r in dry + col if f(r, "mu_eff") > 0 and f(r, "k_number") <= 2e-3]
+    pts = [r for r in dry + col if f(r, "mu_eff") > 0 and f(r, "k_number") <= 2e-3 and r["steady"] == "true"]
     if len(pts) > 3:
         # Weighted straight line mu = c0 + c1 sqrt(K): Eq. 8 to first order in sqrt(K/K_0).
         w = [1 / f(r, "mu_eff_stderr") ** 2 for r in pts]
@@ -125,6 +127,26 @@ if os.path.exists(show):
         L.append(f"| mu_1 | {c0:.4f} +- {e0:.4f} | 0.27 |")
         L.append(f"| (mu_2 - mu_1) / sqrt(K_0) | {c1:.3f} +- {e1:.3f} | {(MU2 - MU1) / math.sqrt(K0):.3f} |")
         L.append("")
+    # Why Eq. 8 is not determined: no plateau. Power law of (mu_eff - mu_1) against K over the
+    # steady lubricated points with K >= 1e-4 (mu_1 from the line above).
+    hp = [r for r in col if r["steady"] == "true" and f(r, "k_number") >= 1e-4]
+    if len(pts) > 3 and len(hp) > 3:
+        xs = [math.log(f(r, "k_number")) for r in hp]
+        ys = [math.log(f(r, "mu_eff") - c0) for r in hp]
+        xm, ym = sum(xs) / len(xs), sum(ys) / len(ys)
+        p_exp = sum((x - xm) * (y - ym) for x, y in zip(xs, ys)) / sum((x - xm) ** 2 for x in xs)
+        top = max(hp, key=lambda r: f(r, "k_number"))
+        L.append("No plateau: over the steady points with K >= 1e-4, mu_eff - mu_1 grows as K^p with")
+        L.append(f"p = {p_exp:.2f} (least squares in logs, {len(hp)} points; Eq. 8 has p = 1/2 at small K and a plateau")
+        L.append(f"mu_2 for K >> K_0). At the highest steady K = {f(top,'k_number'):.3f}, mu_eff = {f(top,'mu_eff'):.3f} where")
+        L.append(f"Eq. 8 with Table 2 gives {mu_eq8(f(top,'k_number')):.3f}.")
+        far = [r for r in col if r["point_id"] == "r10_kp0"]
+        if far:
+            r = far[0]
+            L.append(f"The J/I^2 = 10 point aimed at K = 1 reached K = {f(r,'k_number'):.3f} with mu_eff = {f(r,'mu_eff'):.2f} (Eq. 8:")
+            L.append(f"{mu_eq8(f(r,'k_number')):.2f}; steady = {r['steady']}, walls {100*f(r,'tau_wall_imbalance'):+.0f} % apart in shear).")
+        L.append("Without the bend toward mu_2 in the data, mu_2 and K_0 are not identifiable, and closure-fit refuses")
+        L.append("rather than report them.\n")
     if os.path.isdir(os.path.join(root, "fine_fit", "plots")):
         L.append("Figures: `fine_fit/plots/fig5_mu_eff_vs_k.png`, `fig5_phi_vs_k.png`, `fig6_mu_over_k_vs_phi.png`.\n")
 
@@ -139,14 +161,18 @@ if cost:
         L.append(f"Reference: 4000 spheres, measurement strain 4: mu_eff = {mr:.4f} +- {sr:.4f}, phi = {f(ref,'phi'):.4f}.")
         L.append("Cost in particle-steps (particles x steps, machine-independent) and wall seconds on this 2-core machine")
         L.append("(shared with other work while it ran: wall times are indicative).\n")
-        L.append("| particles | measure strain | mu_eff | shift vs reference | shift / combined se | phi | steady | particle-steps | wall s |")
-        L.append("|---|---|---|---|---|---|---|---|---|")
+        L.append("The slip control leaves each cell at a slightly different K, so the shift is also given for mu_eff / Eq. 8")
+        L.append("(Table 2) at each point's own measured K, which removes the K difference to first order.\n")
+        L.append("| particles | measure strain | K | mu_eff | shift vs reference | shift of mu_eff / Eq. 8 | shift / combined se | phi | steady | particle-steps | wall s |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        qr = mr / mu_eq8(f(ref, "k_number"))
         for r in sorted(cost, key=lambda r: (int(r["particles"]), f(r, "strain"))):
             mu, se = f(r, "mu_eff"), f(r, "mu_eff_stderr")
             comb = math.hypot(se, sr) if r is not ref else float("nan")
             ps = int(r["particles"]) * int(r["steps"])
-            L.append(f"| {r['particles']} | {r['preset'].split('_s')[1].replace('05','0.5')} | {mu:.4f} +- {se:.4f} | {100*(mu/mr-1):+.1f} % | "
-                     f"{(mu-mr)/comb if comb==comb else float('nan'):+.1f} | {f(r,'phi'):.4f} | {r['steady']} | {ps:.2e} | {f(r,'wall_s'):.0f} |")
+            q = mu / mu_eq8(f(r, "k_number"))
+            L.append(f"| {r['particles']} | {r['preset'].split('_s')[1].replace('05','0.5')} | {f(r,'k_number'):.3e} | {mu:.4f} +- {se:.4f} | {100*(mu/mr-1):+.1f} % | {100*(q/qr-1):+.1f} % | "
+                     f"{(q-qr)*mu_eq8(f(r,'k_number'))/comb if comb==comb else float('nan'):+.1f} | {f(r,'phi'):.4f} | {r['steady']} | {ps:.2e} | {f(r,'wall_s'):.0f} |")
         L.append("")
 
 size = rows("fine_size")

@@ -231,7 +231,7 @@ fn read_one(path: &Path, index: usize, include_unsteady: bool, out: &mut SweepDa
                 file: path.display().to_string(),
                 point_id: ids[row].clone(),
                 fits: "all".into(),
-                reason: "flagged not steady by shear-cell (drift between blocks)".into(),
+                reason: "flagged not steady by shear-cell (drift across the window or walls out of balance)".into(),
             });
             continue;
         }
