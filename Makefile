@@ -44,6 +44,7 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	scripts/validate_fine.sh validation/fine_dry.toml fine_dry -
 	scripts/validate_fine.sh validation/fine_collapse.toml fine_collapse -
 	scripts/validate_fine.sh validation/fine_cost.toml fine_cost $(COST_PRESETS)
+	scripts/validate_fine.sh validation/fine_highk.toml fine_highk -
 	mkdir -p $(VAL)/fine_fit
 	@# The fit is a record, not a gate: a refusal (e.g. Eq. 8 not identifiable) is written into show.txt.
 	./target/release/closure-fit fit --sweep $(VAL)/fine_collapse/all/sweep.csv $(VAL)/fine_dry/all/sweep.csv \

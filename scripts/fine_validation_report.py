@@ -98,6 +98,22 @@ col = rows("fine_collapse")
 if col:
     collapse_section(col, "## Collapse on K: three ratios J/I^2 at the same K (1000 spheres, 16 d gap, adaptive transient, measurement strain 1)\n")
 
+hk = rows("fine_highk")
+if hk:
+    L.append("## High-K probe: the J/I^2 = 10 point aimed at K = 1 with max_transient_strain = 40 (same cell)\n")
+    L.append("| point | K measured | I | mu_eff (walls) | mu_eff (bulk tensor) | phi | transient strain | windows | steady | Eq. 8 (paper) |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|")
+    for r in hk:
+        km = f(r, "k_number")
+        L.append(f"| {r['point_id']} | {km:.3f} | {f(r,'inertial_number'):.3f} | {f(r,'mu_eff'):.3f} +- {f(r,'mu_eff_stderr'):.3f} | {f(r,'mu_eff_bulk'):.3f} | "
+                 f"{f(r,'phi'):.4f} | {f(r,'transient_strain_used'):.1f} | {r['measurement_windows']} | {r['steady']} | {mu_eq8(km):.3f} |")
+    L.append("")
+    L.append("Steady by the tests only after many windows (each window's tests are passed by chance some of the time, so")
+    L.append("the flag after many windows is weaker evidence; the value agrees with the drifting cap-12 point of the collapse")
+    L.append("table within errors). K = 1 was not reached: the slip control steers the wall only during the first")
+    L.append("transient_strain (0.5), before the wall slip of this dilating packing develops, so the bulk shear rate ended at")
+    L.append("about half the target (the row's shear_rate_1_s against target_inertial_number).\n")
+
 # 3. Fit of the validation data.
 show = os.path.join(root, "fine_fit", "show.txt")
 if os.path.exists(show):
