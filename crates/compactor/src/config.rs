@@ -55,6 +55,10 @@ pub struct CoarseConfig {
     /// Densities (%Gmm) whose gyration counts the summary reports.
     #[serde(default = "targets")]
     pub summary_gmm_percent: Vec<f64>,
+    /// Particle snapshots (VTK, ParaView) after filling and every this many gyrations
+    /// (and after the last); 0: none.
+    #[serde(default = "snapshots")]
+    pub snapshot_every_gyrations: u32,
 }
 
 /// The scaling levers (DESIGN.md section 3), recorded in every output.
@@ -123,6 +127,9 @@ fn settle() -> f64 {
 }
 fn ramp() -> f64 {
     0.5
+}
+fn snapshots() -> u32 {
+    10
 }
 fn targets() -> Vec<f64> {
     vec![89.0, 96.0]

@@ -81,7 +81,16 @@ pub fn run_all(
                 );
             }
         };
-        let o = run_binder(&cfg, &mix, b, &regime, &closure_abs, &mut report)?;
+        let vtk = (cfg.snapshot_every_gyrations > 0).then(|| out.join(&b.name).join("vtk"));
+        let o = run_binder(
+            &cfg,
+            &mix,
+            b,
+            &regime,
+            &closure_abs,
+            vtk.as_deref(),
+            &mut report,
+        )?;
         let mut w = csv::Writer::from_writer(Vec::new());
         for r in &o.rows {
             w.serialize(r)?;

@@ -100,6 +100,7 @@ pub fn run_binder(
     binder: &Binder,
     regime: &Regime,
     closure_path: &Path,
+    snapshot_dir: Option<&Path>,
     progress: &mut dyn FnMut(&GyrationRow),
 ) -> Result<Outcome> {
     let start = Instant::now();
@@ -137,6 +138,21 @@ pub fn run_binder(
         }
     }
     let fill_time = sim.time;
+    // Snapshots: after filling and every `snapshot_every_gyrations` (and the last).
+    let mut series: Vec<(f64, String)> = Vec::new();
+    let mut snapshot = |sim: &Simulation, g: u32| -> Result<()> {
+        if let Some(dir) = snapshot_dir {
+            let name = format!("gyration_{g:05}.vtu");
+            dem::output::write_vtu(&dir.join(&name), sim)?;
+            series.push((sim.time, name));
+            dem::output::write_pvd(&dir.join("particles.pvd"), &series)?;
+        }
+        Ok(())
+    };
+    if let Some(dir) = snapshot_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    snapshot(&sim, 0)?;
     // 2. The top plate on the mix; the bottom plate loaded, ramped to the pressure.
     let p = &sim.particles;
     let z_top = (0..n)
@@ -191,6 +207,10 @@ pub fn run_binder(
             contacts_per_particle: z,
             wall_s: start.elapsed().as_secs_f64(),
         };
+        let every = cfg.snapshot_every_gyrations;
+        if every > 0 && (g % every == 0 || g == cfg.gyrations) {
+            snapshot(&sim, g)?;
+        }
         progress(&row);
         rows.push(row);
     }

@@ -12,6 +12,7 @@ closure_file = "{}"
 mould_diameter_m = 0.04
 specimen_mass_kg = 0.02
 gyrations = 3
+snapshot_every_gyrations = 2
 [coarse.mix]
 sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
 passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
@@ -80,6 +81,16 @@ fn small_mould_compacts_under_its_pressure() {
         assert!(!prov[k].is_null(), "provenance lacks {k}");
     }
     assert!(out.join("b240").join("scene.toml").exists());
+    // snapshot_every_gyrations = 2: after filling, gyration 2 and the last (3).
+    let vtk = out.join("b240").join("vtk");
+    for f in [
+        "gyration_00000.vtu",
+        "gyration_00002.vtu",
+        "gyration_00003.vtu",
+        "particles.pvd",
+    ] {
+        assert!(vtk.join(f).exists(), "no {f}");
+    }
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert!(summary.starts_with("binder,eta_fl_pa_s,gyrations,gmm_slope_percent_per_decade"));
     assert!(
