@@ -65,13 +65,14 @@ fn run(cmd: Cmd) -> Result<()> {
             out,
             quiet,
         } => {
-            compactor::outputs::run_all(
-                &config,
-                preset.as_deref(),
-                binder.as_deref(),
-                &out,
+            let opts = compactor::outputs::RunOptions {
+                preset,
+                binder,
+                out,
                 quiet,
-            )?;
+                stop_after_gyrations: None,
+            };
+            compactor::outputs::run_all(&config, &opts)?;
         }
     }
     Ok(())

@@ -5,13 +5,26 @@ use anyhow::{bail, Context, Result};
 use dem::output::{atomic_write, sha256_bytes, sha256_file};
 use std::path::Path;
 
-pub fn run_all(
-    config: &Path,
-    preset: Option<&str>,
-    only: Option<&str>,
-    out: &Path,
-    quiet: bool,
-) -> Result<()> {
+/// What `compactor run` was asked for.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    pub preset: Option<String>,
+    /// Only this binder (default: every one).
+    pub binder: Option<String>,
+    pub out: std::path::PathBuf,
+    pub quiet: bool,
+    /// Stop each binder after this many gyrations, as if killed (restart tests).
+    pub stop_after_gyrations: Option<u32>,
+}
+
+/// Runs the binders; returns whether every one finished (false after a simulated kill).
+pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
+    let (preset, only, out, quiet) = (
+        opts.preset.as_deref(),
+        opts.binder.as_deref(),
+        opts.out.as_path(),
+        opts.quiet,
+    );
     let text =
         std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
     let (cfg, binders) = crate::config::load(&text, preset)?;
@@ -82,22 +95,23 @@ pub fn run_all(
             }
         };
         let vtk = (cfg.snapshot_every_gyrations > 0).then(|| out.join(&b.name).join("vtk"));
-        let o = run_binder(
-            &cfg,
-            &mix,
-            b,
-            &regime,
-            &closure_abs,
-            vtk.as_deref(),
-            &mut report,
-        )?;
+        let dir = out.join(&b.name);
+        std::fs::create_dir_all(&dir)?;
+        let ctl = crate::run::RunControl {
+            checkpoint: Some(dir.join("checkpoint.bin")),
+            input_sha256: input_sha256.clone(),
+            stop_after_gyrations: opts.stop_after_gyrations,
+            snapshot_dir: vtk,
+        };
+        let o = match run_binder(&cfg, &mix, b, &regime, &closure_abs, &ctl, &mut report)? {
+            crate::run::BinderRun::Done(o) => o,
+            crate::run::BinderRun::Stopped => return Ok(false),
+        };
         let mut w = csv::Writer::from_writer(Vec::new());
         for r in &o.rows {
             w.serialize(r)?;
         }
         let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
-        let dir = out.join(&b.name);
-        std::fs::create_dir_all(&dir)?;
         atomic_write(&dir.join("scene.toml"), o.scene.as_bytes())?;
         let csv_path = out.join(format!("{}.csv", b.name));
         atomic_write(&csv_path, &bytes)?;
@@ -132,11 +146,14 @@ pub fn run_all(
             "input_sha256": input_sha256,
         });
         atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+        // Finished: the checkpoint is no longer needed.
+        let _ = std::fs::remove_file(dir.join("checkpoint.bin"));
         if !quiet {
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
     }
-    write_summary(&cfg, &binders, out)
+    write_summary(&cfg, &binders, out)?;
+    Ok(true)
 }
 
 /// `DIR/summary.csv` over every binder of the config that has a curve: compaction slopes

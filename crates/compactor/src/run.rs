@@ -1,6 +1,6 @@
 //! One binder's compaction: fill, place the top plate, ramp the pressure, gyrate, and log
-//! one row per gyration (issue 6). This first version runs a whole binder in one go (no
-//! in-run checkpoints yet) and writes its outputs atomically at the end.
+//! one row per gyration (issue 6). Checkpointed at phase ends and after every gyration; the
+//! outputs are written atomically at the end.
 use crate::config::{Binder, CoarseConfig, Regime};
 use crate::mix::MixSummary;
 use crate::mould::{scene_text, MouldGeometry};
@@ -94,102 +94,190 @@ fn set_gyration(sim: &mut Simulation, tilt: f64, rate: f64, t0: f64) {
     }
 }
 
+/// How a binder's run is cut into resumable pieces.
+#[derive(Debug, Clone, Default)]
+pub struct RunControl {
+    /// Checkpoint file (None: no checkpoints); written after the filling, after the ramp
+    /// and after every gyration, so a killed run loses at most the gyration in progress.
+    pub checkpoint: Option<std::path::PathBuf>,
+    /// The run's input hash: a checkpoint of other inputs is ignored.
+    pub input_sha256: String,
+    /// Stop (as if killed) after this many gyrations of this invocation (restart tests).
+    pub stop_after_gyrations: Option<u32>,
+    /// Folder of the particle snapshots (None: none).
+    pub snapshot_dir: Option<std::path::PathBuf>,
+}
+
+/// Outcome of [`run_binder`]: finished, or stopped on request (simulated kill).
+pub enum BinderRun {
+    Done(Box<Outcome>),
+    Stopped,
+}
+
+/// Where a run stands: saved with the simulation in checkpoints.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Progress {
+    /// Top of the settled mix (None: still filling).
+    z_top: Option<f64>,
+    fill_time_s: f64,
+    ramped: bool,
+    rows: Vec<GyrationRow>,
+    series: Vec<(f64, String)>,
+    wall_s: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Checkpoint {
+    input_sha256: String,
+    sim: Simulation,
+    progress: Progress,
+}
+
+fn save(ctl: &RunControl, sim: &Simulation, pr: &Progress) -> Result<()> {
+    if let Some(path) = &ctl.checkpoint {
+        let c = Checkpoint {
+            input_sha256: ctl.input_sha256.clone(),
+            sim: sim.clone(),
+            progress: pr.clone(),
+        };
+        dem::output::atomic_write(path, &postcard::to_stdvec(&c)?)?;
+    }
+    Ok(())
+}
+
 pub fn run_binder(
     cfg: &CoarseConfig,
     mix: &MixSummary,
     binder: &Binder,
     regime: &Regime,
     closure_path: &Path,
-    snapshot_dir: Option<&Path>,
+    ctl: &RunControl,
     progress: &mut dyn FnMut(&GyrationRow),
-) -> Result<Outcome> {
+) -> Result<BinderRun> {
     let start = Instant::now();
+    let snapshot_dir = ctl.snapshot_dir.as_deref();
     let (scene, geom) = scene_text(cfg, mix, binder, regime, closure_path)?;
-    let sc = dem::scene::Scene::from_toml(&scene, &format!("mould of binder {}", binder.name))?;
-    let (mut sim, _) = sc
-        .build()
-        .with_context(|| format!("building the mould of binder {}", binder.name))?;
+    let resumed = ctl.checkpoint.as_ref().and_then(|path| {
+        let c: Checkpoint = postcard::from_bytes(&std::fs::read(path).ok()?).ok()?;
+        (c.input_sha256 == ctl.input_sha256).then_some(c)
+    });
+    let (mut sim, mut pr) = match resumed {
+        Some(c) => (c.sim, c.progress),
+        None => {
+            let sc =
+                dem::scene::Scene::from_toml(&scene, &format!("mould of binder {}", binder.name))?;
+            let (sim, _) = sc
+                .build()
+                .with_context(|| format!("building the mould of binder {}", binder.name))?;
+            (sim, Progress::default())
+        }
+    };
+    let wall_s0 = pr.wall_s;
+    let wall = |start: &Instant| wall_s0 + start.elapsed().as_secs_f64();
     let p = &sim.particles;
     let n = p.len();
-    let coarse_volume: f64 = p
-        .radius
-        .iter()
-        .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
-        .sum();
-    let mass: f64 = p.mass.iter().sum();
-    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / n as f64;
-    // 1. Filling under gravity in the tilted, still mould.
-    let chunk = ((0.005 / sim.dt).ceil() as u64).max(1);
-    let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
-    loop {
-        for _ in 0..chunk {
-            sim.step()?;
-        }
-        if sim.time >= FILL_MIN_S && kinetic(&sim) < threshold {
-            break;
-        }
-        if sim.time > FILL_MAX_S {
-            bail!(
-                "binder {}: the mix did not settle within {FILL_MAX_S} s (kinetic energy {:.3e} J, \
-                 threshold {threshold:.3e} J = coarse.settle_energy_fraction x M g <d>)",
-                binder.name,
-                kinetic(&sim)
-            );
-        }
+    // Sums in a fixed order (the engine re-sorts particles; a resumed run must give the
+    // same bits).
+    let sorted_sum = |v: Vec<f64>| {
+        let mut v = v;
+        v.sort_by(f64::total_cmp);
+        v.iter().sum::<f64>()
+    };
+    let coarse_volume = sorted_sum(
+        p.radius
+            .iter()
+            .map(|r| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+            .collect(),
+    );
+    let mass = sorted_sum(p.mass.clone());
+    let d_mean = 2.0 * sorted_sum(p.radius.clone()) / n as f64;
+    if let Some(dir) = snapshot_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    let fill_time = sim.time;
     // Snapshots: after filling and every `snapshot_every_gyrations` (and the last).
-    let mut series: Vec<(f64, String)> = Vec::new();
-    let mut snapshot = |sim: &Simulation, g: u32| -> Result<()> {
+    let snapshot = |sim: &Simulation, g: u32, series: &mut Vec<(f64, String)>| -> Result<()> {
         if let Some(dir) = snapshot_dir {
             let name = format!("gyration_{g:05}.vtu");
             dem::output::write_vtu(&dir.join(&name), sim)?;
             series.push((sim.time, name));
-            dem::output::write_pvd(&dir.join("particles.pvd"), &series)?;
+            dem::output::write_pvd(&dir.join("particles.pvd"), series)?;
         }
         Ok(())
     };
-    if let Some(dir) = snapshot_dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    // 1. Filling under gravity in the tilted, still mould.
+    if pr.z_top.is_none() {
+        let chunk = ((0.005 / sim.dt).ceil() as u64).max(1);
+        let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
+        loop {
+            for _ in 0..chunk {
+                sim.step()?;
+            }
+            if sim.time >= FILL_MIN_S && kinetic(&sim) < threshold {
+                break;
+            }
+            if sim.time > FILL_MAX_S {
+                bail!(
+                    "binder {}: the mix did not settle within {FILL_MAX_S} s (kinetic energy \
+                     {:.3e} J, threshold {threshold:.3e} J = coarse.settle_energy_fraction x M g <d>)",
+                    binder.name,
+                    kinetic(&sim)
+                );
+            }
+        }
+        pr.fill_time_s = sim.time;
+        // 2. The top plate on the mix.
+        let p = &sim.particles;
+        let z_top = (0..n)
+            .map(|i| p.pos[i].z + p.radius[i])
+            .fold(f64::MIN, f64::max);
+        sim.walls[TOP].shape = Shape::Plane {
+            point: Vec3::new(0.0, 0.0, z_top),
+            normal: Vec3::new(0.0, 0.0, -1.0),
+        };
+        pr.z_top = Some(z_top);
+        snapshot(&sim, 0, &mut pr.series)?;
+        pr.wall_s = wall(&start);
+        save(ctl, &sim, &pr)?;
     }
-    snapshot(&sim, 0)?;
-    // 2. The top plate on the mix; the bottom plate loaded, ramped to the pressure.
-    let p = &sim.particles;
-    let z_top = (0..n)
-        .map(|i| p.pos[i].z + p.radius[i])
-        .fold(f64::MIN, f64::max);
-    sim.walls[TOP].shape = Shape::Plane {
-        point: Vec3::new(0.0, 0.0, z_top),
-        normal: Vec3::new(0.0, 0.0, -1.0),
-    };
+    let z_top = pr.z_top.expect("set after filling");
     let area = std::f64::consts::PI * geom.radius_m.powi(2);
-    let force = cfg.pressure_pa * area;
     let rate = regime.gyration_rate_rad_s;
     let period = 2.0 * std::f64::consts::PI / rate;
     let steps_per_gyration = (period / sim.dt).round().max(1.0) as u64;
-    let ramp_steps = (cfg.ramp_gyrations * steps_per_gyration as f64).ceil() as u64;
-    for k in 0..ramp_steps {
-        let f = force * ((k + 1) as f64 / ramp_steps as f64);
-        sim.walls[BOTTOM].body.load = Some(Load {
-            force_n: [0.0, 0.0, f],
-            mass_kg: mass,
-        });
-        sim.step()?;
-    }
-    // 3. Gyrations.
     let tilt = cfg.gyration_angle_rad();
-    let t0 = sim.time;
-    set_gyration(&mut sim, tilt, rate, t0);
-    let z_bottom0 = 0.0;
-    let mut rows = Vec::with_capacity(cfg.gyrations as usize);
-    for g in 1..=cfg.gyrations {
+    // 3. The bottom plate loaded, ramped to the pressure; then the gyration starts.
+    if !pr.ramped {
+        let force = cfg.pressure_pa * area;
+        let ramp_steps = (cfg.ramp_gyrations * steps_per_gyration as f64).ceil() as u64;
+        for k in 0..ramp_steps {
+            let f = force * ((k + 1) as f64 / ramp_steps as f64);
+            sim.walls[BOTTOM].body.load = Some(Load {
+                force_n: [0.0, 0.0, f],
+                mass_kg: mass,
+            });
+            sim.step()?;
+        }
+        let t0 = sim.time;
+        set_gyration(&mut sim, tilt, rate, t0);
+        pr.ramped = true;
+        pr.wall_s = wall(&start);
+        save(ctl, &sim, &pr)?;
+    }
+    // 4. Gyrations.
+    let first = pr.rows.len() as u32 + 1;
+    for (this_run, g) in (first..=cfg.gyrations).enumerate() {
+        if ctl
+            .stop_after_gyrations
+            .is_some_and(|k| this_run as u32 >= k)
+        {
+            return Ok(BinderRun::Stopped);
+        }
         let mut pressure = 0.0;
         for _ in 0..steps_per_gyration {
             sim.step()?;
             pressure += -sim.walls[BOTTOM].body.force.z / area;
         }
-        let z_bottom = z_bottom0 + sim.walls[BOTTOM].body.displacement.z;
-        let height = z_top - z_bottom;
+        let height = z_top - sim.walls[BOTTOM].body.displacement.z;
         // Horizontal section of the tilted mould: an ellipse of area pi R^2 / cos(tilt).
         let volume = area / tilt.cos() * height;
         let phi = coarse_volume / volume;
@@ -205,22 +293,24 @@ pub fn run_binder(
             plate_pressure_pa: pressure / steps_per_gyration as f64,
             mean_overlap_fraction: ov,
             contacts_per_particle: z,
-            wall_s: start.elapsed().as_secs_f64(),
+            wall_s: wall(&start),
         };
         let every = cfg.snapshot_every_gyrations;
         if every > 0 && (g % every == 0 || g == cfg.gyrations) {
-            snapshot(&sim, g)?;
+            snapshot(&sim, g, &mut pr.series)?;
         }
         progress(&row);
-        rows.push(row);
+        pr.rows.push(row);
+        pr.wall_s = wall(&start);
+        save(ctl, &sim, &pr)?;
     }
-    Ok(Outcome {
-        rows,
+    Ok(BinderRun::Done(Box::new(Outcome {
+        rows: pr.rows,
         scene,
         geometry: geom,
         particles: n,
         coarse_volume_m3: coarse_volume,
-        fill_time_s: fill_time,
+        fill_time_s: pr.fill_time_s,
         dt_s: sim.dt,
-    })
+    })))
 }

@@ -1,7 +1,8 @@
 //! A small mould end to end (issue 6 "Tests and checks"): ~140 coarse spheres of 2.36-4.75
 //! mm in a 40 mm mould, 3 gyrations with the paper's closure: the plate pressure holds its
 //! set value within 2 % averaged over each gyration, the specimen height does not grow, the
-//! columns and the provenance are there, and a rerun with nothing changed is skipped.
+//! columns and the provenance are there, a rerun with nothing changed is skipped, and a run
+//! killed after a gyration resumes from its checkpoint to the same curve.
 use std::path::Path;
 
 fn config(closure: &Path) -> String {
@@ -36,7 +37,13 @@ fn small_mould_compacts_under_its_pressure() {
     let cfg = tmp.path().join("pipeline.toml");
     std::fs::write(&cfg, config(&closure)).unwrap();
     let out = tmp.path().join("compaction");
-    compactor::outputs::run_all(&cfg, None, None, &out, true).unwrap();
+    let opts = |out: &Path, stop: Option<u32>| compactor::outputs::RunOptions {
+        out: out.to_path_buf(),
+        quiet: true,
+        stop_after_gyrations: stop,
+        ..Default::default()
+    };
+    assert!(compactor::outputs::run_all(&cfg, &opts(&out, None)).unwrap());
     let text = std::fs::read_to_string(out.join("b240.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -97,15 +104,25 @@ fn small_mould_compacts_under_its_pressure() {
         summary.lines().nth(1).unwrap().starts_with("b240,0.24,3,"),
         "{summary}"
     );
-    // Nothing changed: skipped, file untouched.
-    let before = std::fs::metadata(out.join("b240.csv"))
-        .unwrap()
-        .modified()
-        .unwrap();
-    compactor::outputs::run_all(&cfg, None, None, &out, true).unwrap();
-    let after = std::fs::metadata(out.join("b240.csv"))
-        .unwrap()
-        .modified()
-        .unwrap();
-    assert_eq!(before, after);
+    // Nothing changed: skipped, files untouched.
+    let stamp = |f: &str| std::fs::metadata(out.join(f)).unwrap().modified().unwrap();
+    let before = (stamp("b240.csv"), stamp("summary.csv"));
+    assert!(compactor::outputs::run_all(&cfg, &opts(&out, None)).unwrap());
+    assert_eq!(before, (stamp("b240.csv"), stamp("summary.csv")));
+    assert!(!out.join("b240").join("checkpoint.bin").exists());
+    // Killed after one gyration, then resumed: the same curve (wall_s aside), bit for bit.
+    let out2 = tmp.path().join("killed");
+    assert!(!compactor::outputs::run_all(&cfg, &opts(&out2, Some(1))).unwrap());
+    assert!(out2.join("b240").join("checkpoint.bin").exists());
+    assert!(!out2.join("b240.csv").exists(), "nothing half-written");
+    assert!(compactor::outputs::run_all(&cfg, &opts(&out2, None)).unwrap());
+    let strip = |t: String| -> Vec<String> {
+        t.lines()
+            .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+            .collect()
+    };
+    assert_eq!(
+        strip(std::fs::read_to_string(out.join("b240.csv")).unwrap()),
+        strip(std::fs::read_to_string(out2.join("b240.csv")).unwrap())
+    );
 }
