@@ -86,13 +86,20 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
                 cfg.levers.gyration_speedup
             );
         }
+        // One line per gyration (log-friendly) with the ETA from the last gyration's time.
+        let mut last_wall: Option<f64> = None;
+        let total = cfg.gyrations;
         let mut report = |r: &crate::run::GyrationRow| {
             if !quiet {
+                let eta = last_wall
+                    .map(|w| format!("{:.0} s", (r.wall_s - w) * (total - r.gyration) as f64))
+                    .unwrap_or_else(|| "-".into());
                 eprintln!(
-                    "  {} gyration {:>4}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa overlap/d {:.2e} wall {:.0} s",
+                    "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa overlap/d {:.2e} wall {:.0} s ETA {eta}",
                     b.name, r.gyration, r.gmm_percent, r.phi_coarse, r.plate_pressure_pa, r.mean_overlap_fraction, r.wall_s
                 );
             }
+            last_wall = Some(r.wall_s);
         };
         let vtk = (cfg.snapshot_every_gyrations > 0).then(|| out.join(&b.name).join("vtk"));
         let dir = out.join(&b.name);
