@@ -176,6 +176,36 @@ struct File {
     _rest: toml::Table,
 }
 
+/// A config file read with the closure file it names.
+pub struct LoadedConfig {
+    /// The file's text (hashed into provenance).
+    pub text: String,
+    pub coarse: CoarseConfig,
+    pub binders: Vec<Binder>,
+    /// `coarse.closure_file`, resolved against the config file's folder.
+    pub closure_path: std::path::PathBuf,
+    pub closure: gsr::ClosureFile,
+}
+
+/// Read `config`, its `[coarse]` / `[[binder]]` sections (with `preset`) and the closure
+/// file, which must load and verify.
+pub fn load_file(config: &std::path::Path, preset: Option<&str>) -> Result<LoadedConfig> {
+    let text =
+        std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
+    let (coarse, binders) = load(&text, preset)?;
+    let base = config.parent().unwrap_or(std::path::Path::new("."));
+    let closure_path = base.join(&coarse.closure_file);
+    let closure = gsr::ClosureFile::load(&closure_path)
+        .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
+    Ok(LoadedConfig {
+        text,
+        coarse,
+        binders,
+        closure_path,
+        closure,
+    })
+}
+
 /// `[coarse]` (with `[coarse.preset.NAME]` overriding any of its keys) and the binders.
 pub fn load(text: &str, preset: Option<&str>) -> Result<(CoarseConfig, Vec<Binder>)> {
     let file: File = toml::from_str(text).context("parsing the config")?;

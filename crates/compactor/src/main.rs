@@ -1,5 +1,5 @@
 //! `compactor mix|run`: thin command line over the library.
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -49,14 +49,11 @@ fn main() -> ExitCode {
 fn run(cmd: Cmd) -> Result<()> {
     match cmd {
         Cmd::Mix { config, preset } => {
-            let text = std::fs::read_to_string(&config)
-                .with_context(|| format!("reading {}", config.display()))?;
-            let (cfg, binders) = compactor::config::load(&text, preset.as_deref())?;
-            let base = config.parent().unwrap_or(std::path::Path::new("."));
-            let closure_path = base.join(&cfg.closure_file);
-            let closure = gsr::closure_file::ClosureFile::load(&closure_path)
-                .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
-            print!("{}", compactor::report::report(&cfg, &binders, &closure)?);
+            let c = compactor::config::load_file(&config, preset.as_deref())?;
+            print!(
+                "{}",
+                compactor::report::report(&c.coarse, &c.binders, &c.closure)?
+            );
         }
         Cmd::Run {
             config,

@@ -70,14 +70,7 @@ pub struct MixSummary {
     pub coarse_mean_diameter_m: f64,
 }
 
-/// E[d^k] for d uniform in [a, b].
-fn moment(a: f64, b: f64, k: i32) -> f64 {
-    if b > a {
-        (b.powi(k + 1) - a.powi(k + 1)) / ((k + 1) as f64 * (b - a))
-    } else {
-        a.powi(k)
-    }
-}
+use dem::packing::uniform_moment as moment;
 
 impl MixDesign {
     pub fn validate(&self) -> Result<()> {
@@ -111,8 +104,7 @@ impl MixDesign {
             );
         }
         let idx = |v: f64, f: &str| {
-            s.iter()
-                .position(|&x| (x / v - 1.0).abs() < 1e-9)
+            self.sieve_index(v)
                 .ok_or_else(|| anyhow::anyhow!("coarse.mix.{f} = {v} must be one of sieves_m"))
         };
         let (ic, im) = (
@@ -147,6 +139,13 @@ impl MixDesign {
         Ok(())
     }
 
+    /// Index of the sieve of opening `v` (to 1e-9 relative).
+    fn sieve_index(&self, v: f64) -> Option<usize> {
+        self.sieves_m
+            .iter()
+            .position(|&x| (x / v - 1.0).abs() < 1e-9)
+    }
+
     /// Mass fraction of the aggregate in each sieve interval between sieves lo..=hi (indices).
     fn intervals(&self, from: usize, to: usize) -> Vec<(f64, f64, f64)> {
         (from..to)
@@ -160,12 +159,7 @@ impl MixDesign {
 
     pub fn summary(&self) -> Result<MixSummary> {
         self.validate()?;
-        let find = |v: f64| {
-            self.sieves_m
-                .iter()
-                .position(|&x| (x / v - 1.0).abs() < 1e-9)
-                .expect("validated")
-        };
+        let find = |v: f64| self.sieve_index(v).expect("validated");
         let (ic, im) = (find(self.coarse_min_m), find(self.mastic_max_m));
         let rho = self.aggregate_density_kg_m3;
         let agg = 1.0 - self.binder_mass_fraction;
@@ -224,6 +218,16 @@ impl MixDesign {
 }
 
 impl MixSummary {
+    /// The FAM coating the closure sees for a fluid of viscosity `eta_fl_pa_s`.
+    pub fn coating(&self, eta_fl_pa_s: f64, density_kg_m3: f64) -> gsr::Coating {
+        gsr::Coating {
+            eta_fl_pa_s,
+            fine_diameter_m: self.fine_diameter_m,
+            density_kg_m3,
+            solid_fraction: self.fam_solid_fraction,
+        }
+    }
+
     /// %Gmm = 100 (V_coarse + V_FAM) / V_specimen, the FAM void-free: from the coarse solid
     /// fraction of the specimen.
     pub fn gmm_percent(&self, phi_coarse: f64) -> f64 {

@@ -25,13 +25,13 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         opts.out.as_path(),
         opts.quiet,
     );
-    let text =
-        std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
-    let (cfg, binders) = crate::config::load(&text, preset)?;
-    let base = config.parent().unwrap_or(Path::new("."));
-    let closure_path = base.join(&cfg.closure_file);
-    let closure = gsr::ClosureFile::load(&closure_path)
-        .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
+    let crate::config::LoadedConfig {
+        text,
+        coarse: cfg,
+        binders,
+        closure_path,
+        closure,
+    } = crate::config::load_file(config, preset)?;
     let closure_abs = std::fs::canonicalize(&closure_path)?;
     let mix = cfg.mix.summary()?;
     let geom = crate::mould::geometry(&cfg, &mix);
@@ -46,12 +46,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
     }
     // Every binder's closure inputs are checked before anything runs.
     for b in &chosen {
-        let coating = gsr::Coating {
-            eta_fl_pa_s: b.eta_fl_pa_s / cfg.levers.gyration_speedup,
-            fine_diameter_m: mix.fine_diameter_m,
-            density_kg_m3: cfg.mix.aggregate_density_kg_m3,
-            solid_fraction: mix.fam_solid_fraction,
-        };
+        let coating = mix.coating(
+            b.eta_fl_pa_s / cfg.levers.gyration_speedup,
+            cfg.mix.aggregate_density_kg_m3,
+        );
         gsr::closure::Closure::new(closure.parameters, coating)
             .with_context(|| format!("binder {}: the closure refuses the coating", b.name))?;
     }

@@ -79,13 +79,7 @@ pub fn report(
         "binder", "eta_fl_pa_s", "f_phi", "eta_1_pa_s", "eta_2_pa_s"
     )?;
     for b in binders {
-        let coating = gsr::Coating {
-            eta_fl_pa_s: b.eta_fl_pa_s,
-            fine_diameter_m: m.fine_diameter_m,
-            density_kg_m3: rho,
-            solid_fraction: m.fam_solid_fraction,
-        };
-        let c = gsr::closure::Closure::new(closure.parameters, coating)
+        let c = gsr::closure::Closure::new(closure.parameters, m.coating(b.eta_fl_pa_s, rho))
             .with_context(|| format!("binder {}: the closure refuses the coating", b.name))?;
         let (e1, e2) = c.viscosities_checked(rate)?;
         writeln!(

@@ -3,7 +3,7 @@
 //! outputs are written atomically at the end.
 use crate::config::{Binder, CoarseConfig, Regime};
 use crate::mix::MixSummary;
-use crate::mould::{scene_text, MouldGeometry};
+use crate::mould::scene_text;
 use anyhow::{bail, Context, Result};
 use dem::bodies::{Load, Orbit, Precession};
 use dem::simulation::Simulation;
@@ -41,7 +41,6 @@ pub struct GyrationRow {
 pub struct Outcome {
     pub rows: Vec<GyrationRow>,
     pub scene: String,
-    pub geometry: MouldGeometry,
     pub particles: usize,
     pub coarse_volume_m3: f64,
     pub fill_time_s: f64,
@@ -307,7 +306,6 @@ pub fn run_binder(
     Ok(BinderRun::Done(Box::new(Outcome {
         rows: pr.rows,
         scene,
-        geometry: geom,
         particles: n,
         coarse_volume_m3: coarse_volume,
         fill_time_s: pr.fill_time_s,

@@ -113,6 +113,16 @@ impl SizeDistribution {
     }
 }
 
+/// E[d^k] for d uniform in [a, b] (a at a = b): mean volumes and surfaces of sieve-like
+/// classes.
+pub fn uniform_moment(a: f64, b: f64, k: i32) -> f64 {
+    if b > a {
+        (b.powi(k + 1) - a.powi(k + 1)) / ((k + 1) as f64 * (b - a))
+    } else {
+        a.powi(k)
+    }
+}
+
 /// Place `count` spheres (centres and radii) without overlap inside the box (lo, hi) (a sphere
 /// stays inside on open axes; on the domain's periodic axes it may straddle the boundary).
 pub fn random_packing(

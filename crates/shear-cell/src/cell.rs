@@ -49,15 +49,6 @@ impl CellGeometry {
     }
 }
 
-/// Mean of d^3 for d uniform in [a, b].
-fn mean_cube(a: f64, b: f64) -> f64 {
-    if b > a {
-        (b.powi(4) - a.powi(4)) / (4.0 * (b - a))
-    } else {
-        a.powi(3)
-    }
-}
-
 /// Clearance map of a wall on the plane z = z_plane: at each node of a square grid of
 /// spacing `h` (periodic length `length`), min over the wall spheres of (3-D distance to
 /// the centre - radius). Every path through the wall crosses the plane; a free sphere of
@@ -199,7 +190,8 @@ pub fn geometry(cfg: &FineConfig) -> Result<CellGeometry> {
         cfg.diameter_mean_m - cfg.diameter_half_range_m,
         cfg.diameter_mean_m + cfg.diameter_half_range_m,
     );
-    let v_free = cfg.particle_count as f64 * std::f64::consts::PI / 6.0 * mean_cube(dmin, dmax);
+    let v_free = cfg.particle_count as f64 * std::f64::consts::PI / 6.0
+        * dem::packing::uniform_moment(dmin, dmax, 3);
     let length = (v_free / (PHI_SIZING * cfg.gap_m())).sqrt();
     let h_max = cfg.diameter_mean_m; // lubrication range, default <d>
     let need = 2.0 * (dmax + 1e-4 + h_max);
