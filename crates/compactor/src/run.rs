@@ -56,22 +56,14 @@ fn kinetic(sim: &Simulation) -> f64 {
 
 /// Mean overlap / mean diameter over contacting pairs, and contacts per particle.
 fn overlaps(sim: &Simulation) -> (f64, f64) {
-    let p = &sim.particles;
-    let shifts = sim.domain.shift_table();
+    let r = &sim.particles.radius;
     let (mut sum, mut n) = (0.0, 0usize);
-    for i in 0..p.len() {
-        for q in sim.pairs.row(i) {
-            let j = sim.pairs.partner[q] as usize;
-            let d = (p.pos[j] + shifts[sim.pairs.shift[q] as usize] - p.pos[i]).norm();
-            let ov = p.radius[i] + p.radius[j] - d;
-            if ov > 0.0 {
-                sum += ov / (p.radius[i] + p.radius[j]);
-                n += 1;
-            }
-        }
+    for (i, j, ov) in sim.pair_overlaps() {
+        sum += ov / (r[i] + r[j]);
+        n += 1;
     }
     let mean = if n > 0 { sum / n as f64 } else { 0.0 };
-    (mean, 2.0 * n as f64 / p.len().max(1) as f64)
+    (mean, 2.0 * n as f64 / r.len().max(1) as f64)
 }
 
 fn set_gyration(sim: &mut Simulation, tilt: f64, rate: f64, t0: f64) {

@@ -804,20 +804,29 @@ impl Simulation {
     /// Largest overlap of any touching pair as a fraction of the smaller diameter, with ids.
     pub fn max_pair_overlap(&self) -> Option<(u32, u32, f64)> {
         let p = &self.particles;
-        let shifts = self.domain.shift_table();
-        let pl = &self.pairs;
         let mut best: Option<(u32, u32, f64)> = None;
-        for i in 0..p.len() {
-            for q in pl.row(i) {
-                let j = pl.partner[q] as usize;
-                let d = (p.pos[j] + shifts[pl.shift[q] as usize] - p.pos[i]).norm();
-                let ov = (p.radius[i] + p.radius[j] - d) / (2.0 * p.radius[i].min(p.radius[j]));
-                if ov > 0.0 && best.is_none_or(|b| ov > b.2) {
-                    best = Some((p.id[i].min(p.id[j]), p.id[i].max(p.id[j]), ov));
-                }
+        for (i, j, overlap) in self.pair_overlaps() {
+            let ov = overlap / (2.0 * p.radius[i].min(p.radius[j]));
+            if best.is_none_or(|b| ov > b.2) {
+                best = Some((p.id[i].min(p.id[j]), p.id[i].max(p.id[j]), ov));
             }
         }
         best
+    }
+
+    /// Every listed pair in contact, in list order: (i, j, overlap in m).
+    pub fn pair_overlaps(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        let p = &self.particles;
+        let shifts = self.domain.shift_table();
+        let pl = &self.pairs;
+        (0..p.len()).flat_map(move |i| {
+            pl.row(i).filter_map(move |q| {
+                let j = pl.partner[q] as usize;
+                let d = (p.pos[j] + shifts[pl.shift[q] as usize] - p.pos[i]).norm();
+                let ov = p.radius[i] + p.radius[j] - d;
+                (ov > 0.0).then_some((i, j, ov))
+            })
+        })
     }
 
     /// SHA-256 over the bits of every particle's state in id order, and the bodies' state.
