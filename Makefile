@@ -2,7 +2,7 @@
 CARGO ?= cargo
 RESULTS := results
 
-.PHONY: help pipeline fine fit test lint bench validate examples build clean
+.PHONY: help pipeline fine fit test lint bench validate validate-coarse examples build clean
 PRESET ?= quick
 
 help: ## List the targets
@@ -39,7 +39,7 @@ lint: ## rustfmt check and clippy with warnings as errors
 COST_PRESETS := n500_s05 n500_s1 n500_s2 n1000_s05 n1000_s1 n1000_s2 n2000_s05 n2000_s1 n2000_s2 n4000_s05 n4000_s1 n4000_s2 n4000_s4
 VAL := $(RESULTS)/validation
 
-validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, error vs cost, fit) into results/validation/ (~1.5 h)
+validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, error vs cost, fit; compactor sensitivity) into results/validation/ (~2 h)
 	scripts/validate_fine.sh validation/fine_size.toml fine_size n500 n1000 n2000 n4000
 	scripts/validate_fine.sh validation/fine_dry.toml fine_dry -
 	scripts/validate_fine.sh validation/fine_collapse.toml fine_collapse -
@@ -52,6 +52,10 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	  > $(VAL)/fine_fit/show.txt.part 2>&1; echo "closure-fit exit status: $$?" >> $(VAL)/fine_fit/show.txt.part; \
 	  mv $(VAL)/fine_fit/show.txt.part $(VAL)/fine_fit/show.txt
 	python3 scripts/fine_validation_report.py $(VAL)
+	$(MAKE) validate-coarse
+
+validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~80 min) into results/validation/coarse_sensitivity/
+	scripts/validate_coarse.sh
 
 bench: build ## dem vs LIGGGHTS side by side on shared/bench (writes results/bench/)
 	scripts/bench_vs_liggghts.sh 3 2000

@@ -12,26 +12,8 @@ use crate::{FitError, Result};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
-static REGISTER: Once = Once::new();
-
-fn register_font() {
-    REGISTER.call_once(|| {
-        // The bytes are a valid TrueType font shipped with the crate.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
-const PALETTE: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(148, 103, 189),
-    RGBColor(255, 127, 14),
-    RGBColor(23, 190, 207),
-];
+use figures::PALETTE;
 
 /// Families of points by J / I^2, rounded to the nearest half decade; dry points (J = 0)
 /// form their own family. Returns (label, indices) in a fixed order.
@@ -105,25 +87,15 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    register_font();
-    let tmp = dem::output::part_path(path).with_extension("part.png");
-    {
-        let root = BitMapBackend::new(&tmp, (900, 640)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| io(path, e))?;
-        let (main, foot) = root.split_vertically(610);
-        foot.draw(&Text::new(
-            footer,
-            (10, 8),
-            ("sans-serif", 13).into_font().color(&BLACK.mix(0.6)),
-        ))
-        .map_err(|e| io(path, e))?;
-        let mut chart = ChartBuilder::on(&main)
+    figures::write_png(path, footer, |main| {
+        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(main)
             .caption(title, ("sans-serif", 22))
             .margin(12)
             .x_label_area_size(48)
             .y_label_area_size(72)
             .build_cartesian_2d(x, y)
-            .map_err(|e| io(path, e))?;
+            .map_err(e)?;
         chart
             .configure_mesh()
             .x_desc(x_label)
@@ -131,13 +103,13 @@ where
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()
-            .map_err(|e| io(path, e))?;
+            .map_err(e)?;
         chart
             .draw_series(LineSeries::new(
                 s.curve.iter().copied(),
                 BLACK.stroke_width(2),
             ))
-            .map_err(|e| io(path, e))?
+            .map_err(e)?
             .label(s.curve_label.as_str())
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         for (k, (label, pts)) in s.points.iter().enumerate() {
@@ -146,27 +118,19 @@ where
                 .draw_series(pts.iter().map(|&(x, y, lo, hi)| {
                     ErrorBar::new_vertical(x, lo, y, hi, c.stroke_width(1), 6)
                 }))
-                .map_err(|e| io(path, e))?;
+                .map_err(e)?;
             chart
                 .draw_series(
                     pts.iter()
                         .map(|&(x, y, _, _)| Circle::new((x, y), 4, c.filled())),
                 )
-                .map_err(|e| io(path, e))?
+                .map_err(e)?
                 .label(label.as_str())
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| io(path, e))?;
-        root.present().map_err(|e| io(path, e))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| io(path, e))
+        figures::draw_legend(&mut chart)
+    })
+    .map_err(|m| io(path, m))
 }
 
 fn log_grid(lo: f64, hi: f64, n: usize) -> impl Iterator<Item = f64> {

@@ -59,6 +59,11 @@ pub struct CoarseConfig {
     /// (and after the last); 0: none.
     #[serde(default = "snapshots")]
     pub snapshot_every_gyrations: u32,
+    /// Measured compaction curves to draw as markers on `compaction_curves.png` (path
+    /// relative to the config file): a CSV with columns `label,gyration,gmm_percent`; a label
+    /// equal to a binder's name takes that binder's colour.
+    #[serde(default)]
+    pub measured_curves_csv: Option<String>,
 }
 
 /// The scaling levers (DESIGN.md section 3), recorded in every output.
@@ -185,6 +190,8 @@ pub struct LoadedConfig {
     /// `coarse.closure_file`, resolved against the config file's folder.
     pub closure_path: std::path::PathBuf,
     pub closure: gsr::ClosureFile,
+    /// `coarse.measured_curves_csv`, resolved and read (checked before anything runs).
+    pub measured: Option<(std::path::PathBuf, Vec<crate::figure::MeasuredPoint>)>,
 }
 
 /// Read `config`, its `[coarse]` / `[[binder]]` sections (with `preset`) and the closure
@@ -197,12 +204,22 @@ pub fn load_file(config: &std::path::Path, preset: Option<&str>) -> Result<Loade
     let closure_path = base.join(&coarse.closure_file);
     let closure = gsr::ClosureFile::load(&closure_path)
         .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
+    let measured = match &coarse.measured_curves_csv {
+        Some(m) => {
+            let path = base.join(m);
+            let points = crate::figure::read_measured(&path)
+                .with_context(|| format!("coarse.measured_curves_csv {}", path.display()))?;
+            Some((path, points))
+        }
+        None => None,
+    };
     Ok(LoadedConfig {
         text,
         coarse,
         binders,
         closure_path,
         closure,
+        measured,
     })
 }
 

@@ -3,9 +3,11 @@
 //! `compactor mix`), the mould scene and a first gyration run (`compactor run`).
 pub mod config;
 pub mod curve;
+pub mod figure;
 pub mod mix;
 pub mod mould;
 pub mod outputs;
+pub mod probe;
 pub mod report;
 pub mod run;
 
@@ -13,4 +15,4 @@ pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 
 /// Version of what a binder's run computes; part of its input hash (bump it with any change
 /// of the numbers, as shear-cell's `MODEL_VERSION`).
-pub const MODEL_VERSION: u32 = 1;
+pub const MODEL_VERSION: u32 = 2;

@@ -31,6 +31,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         binders,
         closure_path,
         closure,
+        measured,
     } = crate::config::load_file(config, preset)?;
     let closure_abs = std::fs::canonicalize(&closure_path)?;
     let mix = cfg.mix.summary()?;
@@ -86,16 +87,42 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         }
         // One line per gyration (log-friendly) with the ETA from the last gyration's time.
         let mut last_wall: Option<f64> = None;
+        let (mut warned, mut warned_gmm, mut warned_overlap) = (false, false, false);
         let total = cfg.gyrations;
         let mut report = |r: &crate::run::GyrationRow| {
             if !quiet {
                 let eta = last_wall
                     .map(|w| format!("{:.0} s", (r.wall_s - w) * (total - r.gyration) as f64))
                     .unwrap_or_else(|| "-".into());
+                let ratio = r
+                    .lubrication_to_contact_force
+                    .map(|x| format!("{x:.2e}"))
+                    .unwrap_or_else(|| "-".into());
                 eprintln!(
-                    "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa overlap/d {:.2e} wall {:.0} s ETA {eta}",
-                    b.name, r.gyration, r.gmm_percent, r.phi_coarse, r.plate_pressure_pa, r.mean_overlap_fraction, r.wall_s
+                    "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa I {:.2e} overlap/d {:.2e} lub/contact {ratio} wall {:.0} s ETA {eta}",
+                    b.name, r.gyration, r.gmm_percent, r.phi_coarse, r.plate_pressure_pa, r.inertial_number, r.mean_overlap_fraction, r.wall_s
                 );
+                if r.inertial_number > cfg.levers.max_inertial_number && !warned {
+                    eprintln!(
+                        "  {}: warning: measured inertial number {:.2e} above coarse.levers.max_inertial_number = {} (the nominal estimate passed; the column inertial_number records every gyration)",
+                        b.name, r.inertial_number, cfg.levers.max_inertial_number
+                    );
+                    warned = true;
+                }
+                if r.mean_overlap_fraction > cfg.levers.max_overlap_fraction && !warned_overlap {
+                    eprintln!(
+                        "  {}: warning: measured mean overlap/d {:.2e} above coarse.levers.max_overlap_fraction = {} (the estimate (p/E)^(2/3) passed; the column mean_overlap_fraction records every gyration)",
+                        b.name, r.mean_overlap_fraction, cfg.levers.max_overlap_fraction
+                    );
+                    warned_overlap = true;
+                }
+                if r.gmm_percent > 100.0 && !warned_gmm {
+                    eprintln!(
+                        "  {}: note: %Gmm {:.1} > 100: the simulated coarse skeleton (phi_coarse {:.3}) is denser than the mix's FAM volume allows (FAM/coarse volume {:.2}); the coating has no volume in the DEM (README, compactor: %Gmm)",
+                        b.name, r.gmm_percent, r.phi_coarse, mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg
+                    );
+                    warned_gmm = true;
+                }
             }
             last_wall = Some(r.wall_s);
         };
@@ -107,6 +134,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             input_sha256: input_sha256.clone(),
             stop_after_gyrations: opts.stop_after_gyrations,
             snapshot_dir: vtk,
+            verbose: !quiet,
         };
         let o = match run_binder(&cfg, &mix, b, &regime, &closure_abs, &ctl, &mut report)? {
             crate::run::BinderRun::Done(o) => o,
@@ -143,6 +171,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
                 "fam_to_coarse_volume": mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg,
                 "gmm_definition": "100 (V_coarse + V_FAM) / V_specimen, FAM void-free, V_FAM = (FAM/coarse volume ratio of the mix) x V_coarse simulated, V_specimen = pi R^2 H / cos(angle)",
             },
+            "measured_regime": regime_summary(&o.rows),
             "particles": o.particles,
             "coarse_volume_m3": o.coarse_volume_m3,
             "dt_s": o.dt_s,
@@ -157,17 +186,40 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
     }
-    write_summary(&cfg, &binders, out)?;
+    let measured = measured.as_ref().map(|(p, m)| (p.as_path(), m.as_slice()));
+    write_summary(&cfg, &binders, out, measured)?;
     Ok(true)
+}
+
+/// Ranges over the gyrations of the measured regime (the levers' consequences).
+fn regime_summary(rows: &[crate::run::GyrationRow]) -> serde_json::Value {
+    let range = |f: &dyn Fn(&crate::run::GyrationRow) -> Option<f64>| {
+        let v: Vec<f64> = rows.iter().filter_map(f).collect();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if v.is_empty() {
+            serde_json::Value::Null
+        } else {
+            serde_json::json!([lo, hi])
+        }
+    };
+    serde_json::json!({
+        "inertial_number_min_max": range(&|r| Some(r.inertial_number)),
+        "mean_overlap_fraction_min_max": range(&|r| Some(r.mean_overlap_fraction)),
+        "lubrication_to_contact_force_min_max": range(&|r| r.lubrication_to_contact_force),
+        "plate_pressure_pa_min_max": range(&|r| Some(r.plate_pressure_pa)),
+    })
 }
 
 /// `DIR/summary.csv` over every binder of the config that has a curve: compaction slopes
 /// (%Gmm and phi_coarse per decade of N, least squares, standard errors) and the gyrations
-/// to each of `summary_gmm_percent`; with `summary.provenance.json` (each curve's SHA-256).
+/// to each of `summary_gmm_percent`; with `summary.provenance.json` (each curve's SHA-256);
+/// and the figure of the curves ([`crate::figure`]).
 fn write_summary(
     cfg: &crate::config::CoarseConfig,
     binders: &[crate::config::Binder],
     out: &Path,
+    measured: Option<(&Path, &[crate::figure::MeasuredPoint])>,
 ) -> Result<()> {
     let mut header = vec![
         "binder".to_string(),
@@ -186,6 +238,7 @@ fn write_summary(
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(&header)?;
     let mut hashes = serde_json::Map::new();
+    let mut curves: Vec<crate::figure::Curve> = Vec::new();
     for b in binders {
         let path = out.join(format!("{}.csv", b.name));
         let Ok(bytes) = std::fs::read(&path) else {
@@ -200,6 +253,10 @@ fn write_summary(
         let n: Vec<f64> = rows.iter().map(|r| r.gyration as f64).collect();
         let gmm: Vec<f64> = rows.iter().map(|r| r.gmm_percent).collect();
         let phi: Vec<f64> = rows.iter().map(|r| r.phi_coarse).collect();
+        curves.push((
+            b.name.clone(),
+            n.iter().copied().zip(gmm.iter().copied()).collect(),
+        ));
         let f = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         let sg = crate::curve::slope(&n, &gmm);
         let sp = crate::curve::slope(&n, &phi);
@@ -220,6 +277,7 @@ fn write_summary(
         w.write_record(&rec)?;
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    crate::figure::write_curves(out, &curves, &hashes, measured)?;
     // Unchanged curves: nothing is rewritten.
     if std::fs::read(out.join("summary.csv")).ok().as_deref() == Some(bytes.as_slice()) {
         return Ok(());

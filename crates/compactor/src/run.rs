@@ -35,7 +35,22 @@ pub struct GyrationRow {
     /// Mean overlap / mean diameter of the pairs in contact, at the end of the gyration.
     pub mean_overlap_fraction: f64,
     pub contacts_per_particle: f64,
+    /// Bulk shear rate |d v_h / dz| (mean of the gyration's samples, `probe::shear_rate`).
+    pub shear_rate_1_s: f64,
+    /// shear_rate x <d> sqrt(rho / plate pressure): the measured regime (levers applied).
+    pub inertial_number: f64,
+    /// Sum of |lubrication| over sum of |contact| pair forces (mean of the samples); empty
+    /// when no pair touched.
+    pub lubrication_to_contact_force: Option<f64>,
     pub wall_s: f64,
+}
+
+/// Probe samples per gyration (evenly spaced in its steps; the last at its end).
+const PROBES_PER_GYRATION: u64 = 8;
+
+/// The walls' snapshot beside a particle snapshot `gyration_NNNNN.vtu`.
+fn walls_name(particles: &str) -> String {
+    particles.replacen("gyration_", "walls_", 1)
 }
 
 pub struct Outcome {
@@ -52,18 +67,6 @@ fn kinetic(sim: &Simulation) -> f64 {
     (0..p.len())
         .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
         .sum()
-}
-
-/// Mean overlap / mean diameter over contacting pairs, and contacts per particle.
-fn overlaps(sim: &Simulation) -> (f64, f64) {
-    let r = &sim.particles.radius;
-    let (mut sum, mut n) = (0.0, 0usize);
-    for (i, j, ov) in sim.pair_overlaps() {
-        sum += ov / (r[i] + r[j]);
-        n += 1;
-    }
-    let mean = if n > 0 { sum / n as f64 } else { 0.0 };
-    (mean, 2.0 * n as f64 / r.len().max(1) as f64)
 }
 
 fn set_gyration(sim: &mut Simulation, tilt: f64, rate: f64, t0: f64) {
@@ -97,6 +100,8 @@ pub struct RunControl {
     pub stop_after_gyrations: Option<u32>,
     /// Folder of the particle snapshots (None: none).
     pub snapshot_dir: Option<std::path::PathBuf>,
+    /// Progress lines during the filling and the ramp (stderr).
+    pub verbose: bool,
 }
 
 /// Outcome of [`run_binder`]: finished, or stopped on request (simulated kill).
@@ -169,11 +174,7 @@ pub fn run_binder(
     let n = p.len();
     // Sums in a fixed order (the engine re-sorts particles; a resumed run must give the
     // same bits).
-    let sorted_sum = |v: Vec<f64>| {
-        let mut v = v;
-        v.sort_by(f64::total_cmp);
-        v.iter().sum::<f64>()
-    };
+    let sorted_sum = crate::probe::sorted_sum;
     let coarse_volume = sorted_sum(
         p.radius
             .iter()
@@ -182,16 +183,24 @@ pub fn run_binder(
     );
     let mass = sorted_sum(p.mass.clone());
     let d_mean = 2.0 * sorted_sum(p.radius.clone()) / n as f64;
+    let density = cfg.mix.aggregate_density_kg_m3;
     if let Some(dir) = snapshot_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    // Snapshots: after filling and every `snapshot_every_gyrations` (and the last).
+    // Snapshots: after filling and every `snapshot_every_gyrations` (and the last); the
+    // particles and, in a second series, the mould and plates (plates drawn at the mould's
+    // radius).
+    let plate_radius = 0.5 * cfg.mould_diameter_m;
     let snapshot = |sim: &Simulation, g: u32, series: &mut Vec<(f64, String)>| -> Result<()> {
         if let Some(dir) = snapshot_dir {
             let name = format!("gyration_{g:05}.vtu");
             dem::output::write_vtu(&dir.join(&name), sim)?;
+            dem::output::write_walls_vtu(&dir.join(walls_name(&name)), sim, plate_radius)?;
             series.push((sim.time, name));
             dem::output::write_pvd(&dir.join("particles.pvd"), series)?;
+            let walls: Vec<(f64, String)> =
+                series.iter().map(|(t, n)| (*t, walls_name(n))).collect();
+            dem::output::write_pvd(&dir.join("walls.pvd"), &walls)?;
         }
         Ok(())
     };
@@ -203,8 +212,17 @@ pub fn run_binder(
             for _ in 0..chunk {
                 sim.step()?;
             }
-            if sim.time >= FILL_MIN_S && kinetic(&sim) < threshold {
+            let ke = kinetic(&sim);
+            if sim.time >= FILL_MIN_S && ke < threshold {
                 break;
+            }
+            if ctl.verbose && sim.step % (20 * chunk) < chunk {
+                eprintln!(
+                    "  {} filling: t {:.3} s, kinetic energy {ke:.3e} J (settled below {threshold:.3e} J), wall {:.0} s",
+                    binder.name,
+                    sim.time,
+                    wall(&start)
+                );
             }
             if sim.time > FILL_MAX_S {
                 bail!(
@@ -216,6 +234,16 @@ pub fn run_binder(
             }
         }
         pr.fill_time_s = sim.time;
+        if ctl.verbose {
+            eprintln!(
+                "  {} settled after {:.3} s ({} steps of {:.3e} s), wall {:.0} s",
+                binder.name,
+                sim.time,
+                sim.step,
+                sim.dt,
+                wall(&start)
+            );
+        }
         // 2. The top plate on the mix.
         let p = &sim.particles;
         let z_top = (0..n)
@@ -264,16 +292,23 @@ pub fn run_binder(
             return Ok(BinderRun::Stopped);
         }
         let mut pressure = 0.0;
-        for _ in 0..steps_per_gyration {
+        let mut probes = crate::probe::GyrationProbes::default();
+        let probe_every = (steps_per_gyration / PROBES_PER_GYRATION).max(1);
+        for k in 1..=steps_per_gyration {
             sim.step()?;
             pressure += -sim.walls[BOTTOM].body.force.z / area;
+            if k % probe_every == 0 {
+                probes.sample(&sim);
+            }
         }
+        let pressure = pressure / steps_per_gyration as f64;
         let height = z_top - sim.walls[BOTTOM].body.displacement.z;
         // Horizontal section of the tilted mould: an ellipse of area pi R^2 / cos(tilt).
         let volume = area / tilt.cos() * height;
         let phi = coarse_volume / volume;
         let gmm = mix.gmm_percent(phi);
-        let (ov, z) = overlaps(&sim);
+        let (ov, z) = crate::probe::overlaps(&sim);
+        let shear = probes.shear_rate_1_s();
         let row = GyrationRow {
             gyration: g,
             time_s: sim.time,
@@ -281,9 +316,12 @@ pub fn run_binder(
             phi_coarse: phi,
             gmm_percent: gmm,
             air_voids_percent: 100.0 - gmm,
-            plate_pressure_pa: pressure / steps_per_gyration as f64,
+            plate_pressure_pa: pressure,
             mean_overlap_fraction: ov,
             contacts_per_particle: z,
+            shear_rate_1_s: shear,
+            inertial_number: crate::probe::inertial_number(shear, d_mean, density, pressure),
+            lubrication_to_contact_force: probes.lubrication_to_contact(),
             wall_s: wall(&start),
         };
         let every = cfg.snapshot_every_gyrations;

@@ -14,6 +14,7 @@ mould_diameter_m = 0.04
 specimen_mass_kg = 0.02
 gyrations = 3
 snapshot_every_gyrations = 2
+measured_curves_csv = "measured.csv"
 [coarse.mix]
 sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
 passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
@@ -36,6 +37,11 @@ fn small_mould_compacts_under_its_pressure() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("pipeline.toml");
     std::fs::write(&cfg, config(&closure)).unwrap();
+    std::fs::write(
+        tmp.path().join("measured.csv"),
+        "label,gyration,gmm_percent\nb240,1,84.0\nb240,3,86.5\nlab,2,85.0\n",
+    )
+    .unwrap();
     let out = tmp.path().join("compaction");
     let opts = |out: &Path, stop: Option<u32>| compactor::outputs::RunOptions {
         out: out.to_path_buf(),
@@ -57,6 +63,9 @@ fn small_mould_compacts_under_its_pressure() {
         "wall_s",
         "plate_pressure_pa",
         "mean_overlap_fraction",
+        "shear_rate_1_s",
+        "inertial_number",
+        "lubrication_to_contact_force",
     ] {
         assert!(header.contains(&c), "b240.csv lacks {c}");
     }
@@ -70,6 +79,15 @@ fn small_mould_compacts_under_its_pressure() {
         assert!((p / 600e3 - 1.0).abs() < 0.02, "plate pressure {p} Pa");
         let gmm = r[col("gmm_percent")];
         assert!((gmm + r[col("air_voids_percent")] - 100.0).abs() < 1e-9);
+        // The regime probes: a sheared specimen (rate > 0) at a finite inertial number
+        // (I = rate <d> sqrt(rho / p) by definition) with the coating carrying some load.
+        let (rate, i) = (r[col("shear_rate_1_s")], r[col("inertial_number")]);
+        assert!(rate > 0.0 && rate.is_finite(), "shear rate {rate}");
+        let d = 2.0 * 0.5 * (2.36e-3 + 4.75e-3); // within the class, checked loosely below
+        let i_class = rate * d * (2650.0f64 / p).sqrt();
+        assert!(i > 0.3 * i_class && i < 1.5 * i_class, "I {i} vs {i_class}");
+        let ratio = r[col("lubrication_to_contact_force")];
+        assert!(ratio > 0.0 && ratio.is_finite(), "lub/contact {ratio}");
     }
     let h: Vec<f64> = rows.iter().map(|r| r[col("height_m")]).collect();
     eprintln!("heights {h:?}");
@@ -95,6 +113,8 @@ fn small_mould_compacts_under_its_pressure() {
         "gyration_00002.vtu",
         "gyration_00003.vtu",
         "particles.pvd",
+        "walls_00002.vtu",
+        "walls.pvd",
     ] {
         assert!(vtk.join(f).exists(), "no {f}");
     }
@@ -104,11 +124,21 @@ fn small_mould_compacts_under_its_pressure() {
         summary.lines().nth(1).unwrap().starts_with("b240,0.24,3,"),
         "{summary}"
     );
+    // The Fig. 7 analogue, with the measured markers, and its provenance.
+    let png = std::fs::read(out.join("compaction_curves.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let fig: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("compaction_curves.provenance.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(fig["measured_curves_sha256"].is_string());
+    assert!(fig["curves_sha256"]["b240.csv"].is_string());
     // Nothing changed: skipped, files untouched.
     let stamp = |f: &str| std::fs::metadata(out.join(f)).unwrap().modified().unwrap();
-    let before = (stamp("b240.csv"), stamp("summary.csv"));
+    let files = ["b240.csv", "summary.csv", "compaction_curves.png"];
+    let before: Vec<_> = files.iter().map(|f| stamp(f)).collect();
     assert!(compactor::outputs::run_all(&cfg, &opts(&out, None)).unwrap());
-    assert_eq!(before, (stamp("b240.csv"), stamp("summary.csv")));
+    assert_eq!(before, files.iter().map(|f| stamp(f)).collect::<Vec<_>>());
     assert!(!out.join("b240").join("checkpoint.bin").exists());
     // Killed after one gyration, then resumed: the same curve (wall_s aside), bit for bit.
     let out2 = tmp.path().join("killed");

@@ -229,9 +229,51 @@ pub fn write_vtu(path: &Path, sim: &Simulation) -> Result<()> {
             cell: vec![],
         },
     };
+    write_piece(path, format!("dem step {}", sim.step), piece)
+}
+
+/// The walls at the current time as polygons (VTK unstructured grid; cell data `wall`:
+/// the wall's index in the scene). Planes are drawn as discs of radius `plane_extent_m`.
+pub fn write_walls_vtu(path: &Path, sim: &Simulation, plane_extent_m: f64) -> Result<()> {
+    use vtkio::model::*;
+    let (mut points, mut connectivity, mut offsets, mut wall) = (vec![], vec![], vec![], vec![]);
+    for (w, wl) in sim.walls.iter().enumerate() {
+        let m = wl.placed(sim.time).surface_mesh(plane_extent_m, 64);
+        let base = (points.len() / 3) as u64;
+        points.extend(m.points.iter().flat_map(|x| x.iter().copied()));
+        for poly in &m.polygons {
+            connectivity.extend(poly.iter().map(|&k| base + k as u64));
+            offsets.push(connectivity.len() as u64);
+            wall.push(w as u32);
+        }
+    }
+    let piece = UnstructuredGridPiece {
+        points: IOBuffer::F64(points),
+        cells: Cells {
+            cell_verts: VertexNumbers::XML {
+                connectivity,
+                offsets,
+            },
+            types: vec![CellType::Polygon; wall.len()],
+        },
+        data: Attributes {
+            point: vec![],
+            cell: vec![Attribute::scalars("wall", 1).with_data(wall)],
+        },
+    };
+    write_piece(path, format!("dem walls step {}", sim.step), piece)
+}
+
+/// One unstructured-grid piece as an XML .vtu, atomically.
+fn write_piece(
+    path: &Path,
+    title: String,
+    piece: vtkio::model::UnstructuredGridPiece,
+) -> Result<()> {
+    use vtkio::model::*;
     let vtk = Vtk {
         version: Version::new((1, 0)),
-        title: format!("dem step {}", sim.step),
+        title,
         byte_order: ByteOrder::LittleEndian,
         data: DataSet::inline(piece),
         file_path: None,

@@ -98,6 +98,14 @@ fn clear(xi: &mut Vec3) {
     }
 }
 
+/// The two parts of a pair's force on i (contact: Hertz-Mindlin, lubrication: Eqs. 3-5),
+/// each as (force, tangential part), along the unit normal `n` from i to j.
+struct PairParts {
+    n: Vec3,
+    contact: Option<(Vec3, Vec3)>,
+    lubrication: Option<(Vec3, Vec3)>,
+}
+
 impl PairCtx<'_> {
     /// Force on i and n x F_t of listed pair q = (i, j); None when nothing acts (history
     /// cleared). `LUB` compiles the lubrication pass in or out, so dry scenes pay nothing.
@@ -110,6 +118,26 @@ impl PairCtx<'_> {
         shift: u8,
         xi: &mut Vec3,
     ) -> Option<(Vec3, Vec3)> {
+        let p = self.parts::<LUB>(i, j, q, shift, xi)?;
+        let (f, ft) = match (p.contact, p.lubrication) {
+            (Some(c), Some(l)) => (c.0 + l.0, c.1 + l.1),
+            (Some(c), None) => c,
+            (None, Some(l)) => l,
+            (None, None) => return None,
+        };
+        Some((f, p.n.cross(&ft)))
+    }
+
+    /// The parts of [`Self::eval`], kept apart (inlined into `eval`: one kernel).
+    #[inline(always)]
+    fn parts<const LUB: bool>(
+        &self,
+        i: usize,
+        j: usize,
+        q: usize,
+        shift: u8,
+        xi: &mut Vec3,
+    ) -> Option<PairParts> {
         let dx = self.pos[j] + self.shifts[shift as usize] - self.pos[i];
         let d2 = dx.norm_squared();
         let (ri, rj) = (self.radius[i], self.radius[j]);
@@ -126,7 +154,7 @@ impl PairCtx<'_> {
         let d = d2.sqrt();
         let n = dx * (1.0 / d);
         let v_rel = self.vel[i] - self.vel[j] + (ri * self.omega[i] + rj * self.omega[j]).cross(&n);
-        let contact = |xi: &mut Vec3| {
+        let contact = if d < rs {
             let c = ContactState {
                 n,
                 overlap: rs - d,
@@ -135,27 +163,30 @@ impl PairCtx<'_> {
                 sqrt_mk: self.sqrt_mk[q],
             };
             let pc = &self.table[self.material[i] as usize * self.nm + self.material[j] as usize];
-            hertz_mindlin(pc, &c, xi, self.dt)
-        };
-        if !LUB {
-            let f = contact(xi);
-            return Some((f.force, n.cross(&f.tangential)));
-        }
-        let law = self.lubrication.unwrap();
-        let lf = law.force(
-            &n,
-            d - rs,
-            &v_rel,
-            ri * rj / rs,
-            law.log_coefficient(ri, rj),
-        );
-        if d < rs {
-            let f = contact(xi);
-            Some((f.force + lf.force, n.cross(&(f.tangential + lf.tangential))))
+            let f = hertz_mindlin(pc, &c, xi, self.dt);
+            Some((f.force, f.tangential))
         } else {
             clear(xi);
-            Some((lf.force, n.cross(&lf.tangential)))
-        }
+            None
+        };
+        let lubrication = if LUB {
+            let law = self.lubrication.unwrap();
+            let lf = law.force(
+                &n,
+                d - rs,
+                &v_rel,
+                ri * rj / rs,
+                law.log_coefficient(ri, rj),
+            );
+            Some((lf.force, lf.tangential))
+        } else {
+            None
+        };
+        Some(PairParts {
+            n,
+            contact,
+            lubrication,
+        })
     }
 }
 
@@ -683,6 +714,32 @@ impl Simulation {
             }
             wall.body.force = f;
         }
+    }
+
+    /// Every listed pair on which something acts, in list order, at the current state and
+    /// without advancing the history: (i, j, contact force on i, lubrication force on i).
+    /// Lets a run report how much of the load the fluid carries (issue 6).
+    pub fn pair_force_split(&self) -> Vec<(usize, usize, Vec3, Vec3)> {
+        let ctx = self.pair_ctx(0.0);
+        let pl = &self.pairs;
+        let zero = Vec3::zeros();
+        let mut out = Vec::new();
+        for i in 0..self.particles.len() {
+            for q in pl.row(i) {
+                let j = pl.partner[q] as usize;
+                let mut xi = pl.hist[q];
+                let p = if self.lubrication.is_some() {
+                    ctx.parts::<true>(i, j, q, pl.shift[q], &mut xi)
+                } else {
+                    ctx.parts::<false>(i, j, q, pl.shift[q], &mut xi)
+                };
+                if let Some(p) = p {
+                    let c = p.contact.map_or(zero, |c| c.0);
+                    out.push((i, j, c, p.lubrication.map_or(zero, |l| l.0)));
+                }
+            }
+        }
+        out
     }
 
     /// Force on i of listed pair q at the current state, without advancing the history

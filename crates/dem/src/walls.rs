@@ -199,6 +199,63 @@ impl Placed {
     }
 }
 
+/// A wall's surface at one instant as polygons, for drawing (VTK snapshots).
+#[derive(Debug, Clone, Default)]
+pub struct SurfaceMesh {
+    pub points: Vec<Vec3>,
+    /// Each polygon as indices into `points`.
+    pub polygons: Vec<Vec<usize>>,
+}
+
+impl Placed {
+    /// The surface drawn with `segments` sides around the axis: a plane as a disc of radius
+    /// `extent` about its point (planes are unbounded), a disc as itself, a cylinder as a
+    /// band of quads over its length (or 2 `extent` if infinite).
+    pub fn surface_mesh(&self, extent: f64, segments: usize) -> SurfaceMesh {
+        let a = self.dir;
+        let helper = if a.x.abs() < 0.9 {
+            Vec3::x()
+        } else {
+            Vec3::y()
+        };
+        let u = a.cross(&helper).normalize();
+        let v = a.cross(&u);
+        let ring = |c: Vec3, r: f64| -> Vec<Vec3> {
+            (0..segments)
+                .map(|k| {
+                    let t = 2.0 * std::f64::consts::PI * k as f64 / segments as f64;
+                    c + r * (t.cos() * u + t.sin() * v)
+                })
+                .collect()
+        };
+        match self.kind {
+            0 | 1 => {
+                let r = if self.kind == 0 { extent } else { self.radius };
+                SurfaceMesh {
+                    points: ring(self.point, r),
+                    polygons: vec![(0..segments).collect()],
+                }
+            }
+            _ => {
+                let h = if self.half_length.is_finite() {
+                    self.half_length
+                } else {
+                    extent
+                };
+                let mut points = ring(self.point - h * a, self.radius);
+                points.extend(ring(self.point + h * a, self.radius));
+                let polygons = (0..segments)
+                    .map(|k| {
+                        let k1 = (k + 1) % segments;
+                        vec![k, k1, segments + k1, segments + k]
+                    })
+                    .collect();
+                SurfaceMesh { points, polygons }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,5 +295,44 @@ mod tests {
         let pl = w.placed(0.0);
         assert!(pl.touch(&Vec3::new(0.005, 0.0, 0.0005), 0.001).is_some());
         assert!(pl.touch(&Vec3::new(0.02, 0.0, 0.0005), 0.001).is_none());
+    }
+
+    /// Every drawn point lies on the surface: plane points in the plane within `extent`,
+    /// cylinder points at the radius and within the half length.
+    #[test]
+    fn surface_mesh_lies_on_the_surface() {
+        let axis = Vec3::new(0.02, 0.0, 1.0).normalize();
+        let cyl = Wall::new(
+            Shape::Cylinder {
+                center: Vec3::new(0.0, 0.0, 0.1),
+                axis,
+                radius: 0.075,
+                length: Some(0.2),
+            },
+            0,
+            Body::new("mould", Vec3::zeros(), None, None),
+        );
+        let m = cyl.placed(0.0).surface_mesh(1.0, 24);
+        assert_eq!((m.points.len(), m.polygons.len()), (48, 24));
+        for x in &m.points {
+            let rel = x - Vec3::new(0.0, 0.0, 0.1);
+            let ax = rel.dot(&axis);
+            assert!(((rel - ax * axis).norm() - 0.075).abs() < 1e-12);
+            assert!((ax.abs() - 0.1).abs() < 1e-12);
+        }
+        let plane = Wall::new(
+            Shape::Plane {
+                point: Vec3::new(0.0, 0.0, 0.05),
+                normal: -Vec3::z(),
+            },
+            0,
+            Body::new("plate", Vec3::zeros(), None, None),
+        );
+        let m = plane.placed(0.0).surface_mesh(0.075, 16);
+        assert_eq!(m.polygons, vec![(0..16).collect::<Vec<_>>()]);
+        for x in &m.points {
+            assert!((x.z - 0.05).abs() < 1e-15);
+            assert!(((x.x * x.x + x.y * x.y).sqrt() - 0.075).abs() < 1e-12);
+        }
     }
 }

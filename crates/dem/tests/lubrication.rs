@@ -229,3 +229,64 @@ velocity_m_s = [0.0, 0.0, 0.0]
     );
     assert!(close_pairs > 0, "the run must visit gaps below h_min");
 }
+
+/// `pair_force_split` separates a pair's force: two equal spheres overlapping by delta and
+/// approaching at v_n in a fluid. Lubrication part: Reynolds 6 pi eta R*^2 v_n / h at the
+/// clamped gap h_min; contact part: the engine's own total minus that; both parts sum to
+/// the force the integrator applied (bit for bit up to one rounding).
+#[test]
+fn force_split_separates_contact_and_lubrication() {
+    let (r, delta, v, eta) = (1e-3, 1e-6, 0.01, 0.24);
+    let m = granite(0.5, 0.1);
+    let mut p = Particles::default();
+    p.push(
+        sphere(Vec3::zeros(), Vec3::new(0.0, 0.0, v), r),
+        m.density_kg_m3,
+    );
+    p.push(
+        sphere(Vec3::new(0.0, 0.0, 2.0 * r - delta), Vec3::zeros(), r),
+        m.density_kg_m3,
+    );
+    let mut sim = Simulation::new(
+        p,
+        open_domain(0.05),
+        vec![m],
+        dem::material::DampingModel::TsujiClamped,
+        vec![],
+        vec![],
+        Vec3::zeros(),
+        1e-8,
+        1e-4,
+        100.0,
+    );
+    let (h_min, h_max) = (2e-4, 2e-3);
+    sim.set_lubrication(LubricationLaw {
+        viscosity: Viscosity::Constant(ConstantViscosity { eta_pa_s: eta }),
+        h_min_m: h_min,
+        h_max_m: h_max,
+        log_coefficient: LogCoefficient::PaperPlane,
+    });
+    sim.initialize();
+    let split = sim.pair_force_split();
+    assert_eq!(split.len(), 1, "one pair acts");
+    let (i, _, contact, lub) = split[0];
+    let r_eff = 0.5 * r;
+    // Sphere i approaches j: the film pushes i back (sign of -v on i).
+    let sign = if sim.particles.id[i] == 0 { -1.0 } else { 1.0 };
+    let reynolds = sign * 6.0 * PI * eta * r_eff * r_eff * v / h_min;
+    assert!(
+        (lub.z / reynolds - 1.0).abs() < 1e-9,
+        "lubrication {} vs Reynolds {reynolds}",
+        lub.z
+    );
+    assert!(lub.x.abs() < 1e-12 && lub.y.abs() < 1e-12);
+    // The contact part repels i from j (Hertz, overlap delta) and is much larger here.
+    assert!(
+        contact.z * sign > 0.0,
+        "contact {} pushes i away from j",
+        contact.z
+    );
+    assert!(contact.z.abs() > 10.0 * lub.z.abs());
+    let total = sim.particles.force[i];
+    assert!((contact + lub - total).norm() <= 1e-12 * total.norm());
+}

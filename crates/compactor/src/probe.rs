@@ -1,0 +1,168 @@
+//! What a gyration measures about its own regime (issue 6: "print per gyration the measured
+//! inertial number, the mean overlap / d, and the ratio of lubrication to contact forces"):
+//! the bulk shear rate from the velocity field, the contacts' overlaps, and how much of the
+//! pair forces the coating's lubrication carries. Every sum runs in a fixed order (by
+//! particle id, or over sorted values), so a resumed or multi-threaded run gives the same
+//! bits: the engine re-sorts its particles at neighbour rebuilds.
+use dem::particles::FREE;
+use dem::simulation::Simulation;
+
+/// Sum in ascending order of the values (order-independent result).
+pub fn sorted_sum(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.iter().sum()
+}
+
+/// Shear rate of the gyration: the magnitude of d v_h / dz, the least-squares gradient of the
+/// free spheres' horizontal velocity (v_x, v_y) against height. In the tilted, precessing
+/// mould the velocity of a cross-section at height z is z x angle x rate along the
+/// precession, so this is the nominal angle x rate when the specimen follows the mould.
+pub fn shear_rate(sim: &Simulation) -> f64 {
+    let p = &sim.particles;
+    let order = p.index_of_id();
+    let free: Vec<usize> = order
+        .iter()
+        .map(|&k| k as usize)
+        .filter(|&k| p.group[k] == FREE)
+        .collect();
+    let n = free.len() as f64;
+    if n < 2.0 {
+        return 0.0;
+    }
+    let zm = free.iter().map(|&k| p.pos[k].z).sum::<f64>() / n;
+    let (mut szz, mut szx, mut szy) = (0.0, 0.0, 0.0);
+    for &k in &free {
+        let dz = p.pos[k].z - zm;
+        szz += dz * dz;
+        szx += dz * p.vel[k].x;
+        szy += dz * p.vel[k].y;
+    }
+    if szz <= 0.0 {
+        return 0.0;
+    }
+    (szx / szz).hypot(szy / szz)
+}
+
+/// Mean overlap / (r_i + r_j) over the pairs in contact, and contacts per particle.
+pub fn overlaps(sim: &Simulation) -> (f64, f64) {
+    let r = &sim.particles.radius;
+    let fractions: Vec<f64> = sim
+        .pair_overlaps()
+        .map(|(i, j, ov)| ov / (r[i] + r[j]))
+        .collect();
+    let n = fractions.len();
+    let mean = if n > 0 {
+        sorted_sum(fractions) / n as f64
+    } else {
+        0.0
+    };
+    (mean, 2.0 * n as f64 / r.len().max(1) as f64)
+}
+
+/// Sum over pairs of |lubrication force| / sum of |contact force|; None without contacts.
+pub fn lubrication_to_contact(sim: &Simulation) -> Option<f64> {
+    let split = sim.pair_force_split();
+    let contact = sorted_sum(split.iter().map(|s| s.2.norm()).collect());
+    let lubrication = sorted_sum(split.iter().map(|s| s.3.norm()).collect());
+    (contact > 0.0).then(|| lubrication / contact)
+}
+
+/// Accumulates the probes over one gyration (sampled at fixed steps), in sample order.
+#[derive(Debug, Clone, Default)]
+pub struct GyrationProbes {
+    shear_rate_sum: f64,
+    ratio_sum: f64,
+    ratio_count: u32,
+    count: u32,
+}
+
+impl GyrationProbes {
+    pub fn sample(&mut self, sim: &Simulation) {
+        self.shear_rate_sum += shear_rate(sim);
+        if let Some(r) = lubrication_to_contact(sim) {
+            self.ratio_sum += r;
+            self.ratio_count += 1;
+        }
+        self.count += 1;
+    }
+
+    /// Mean shear rate over the samples (1/s).
+    pub fn shear_rate_1_s(&self) -> f64 {
+        self.shear_rate_sum / self.count.max(1) as f64
+    }
+
+    /// Mean lubrication / contact force ratio over the samples that had contacts.
+    pub fn lubrication_to_contact(&self) -> Option<f64> {
+        (self.ratio_count > 0).then(|| self.ratio_sum / self.ratio_count as f64)
+    }
+}
+
+/// Inertial number of the bulk: shear rate x <d> sqrt(rho / p).
+pub fn inertial_number(shear_rate_1_s: f64, d_mean_m: f64, density: f64, pressure_pa: f64) -> f64 {
+    if pressure_pa > 0.0 {
+        shear_rate_1_s * d_mean_m * (density / pressure_pa).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem::particles::{Particles, Sphere};
+    use dem::Vec3;
+
+    fn column(vel: impl Fn(f64) -> Vec3) -> Simulation {
+        let mut p = Particles::default();
+        for k in 0..20 {
+            let z = 0.001 * k as f64;
+            p.push(
+                Sphere {
+                    pos: Vec3::new(0.01 * (k % 3) as f64, 0.0, z),
+                    vel: vel(z),
+                    omega: Vec3::zeros(),
+                    radius: 1e-4,
+                    material: 0,
+                    group: FREE,
+                },
+                2650.0,
+            );
+        }
+        let dom = dem::domain::Domain {
+            lo: Vec3::repeat(-0.1),
+            hi: Vec3::repeat(0.1),
+            periodic: [false; 3],
+        };
+        let mut sim = Simulation::new(
+            p,
+            dom,
+            vec![dem::material::Material::granite()],
+            dem::material::DampingModel::TsujiClamped,
+            vec![],
+            vec![],
+            Vec3::zeros(),
+            1e-8,
+            1e-5,
+            10.0,
+        );
+        sim.initialize();
+        sim
+    }
+
+    /// A linear field v = (a z + c, b z, 0) gives back |(a, b)| exactly; a uniform
+    /// translation gives zero.
+    #[test]
+    fn shear_rate_is_the_velocity_gradient() {
+        let sim = column(|z| Vec3::new(3.0 * z + 0.2, -4.0 * z, 0.7));
+        assert!((shear_rate(&sim) - 5.0).abs() < 1e-9);
+        let sim = column(|_| Vec3::new(0.3, 0.1, 0.0));
+        assert!(shear_rate(&sim).abs() < 1e-12);
+    }
+
+    #[test]
+    fn apart_spheres_have_no_contacts() {
+        let sim = column(|_| Vec3::zeros());
+        assert_eq!(overlaps(&sim), (0.0, 0.0));
+        assert_eq!(lubrication_to_contact(&sim), None);
+    }
+}
