@@ -191,7 +191,7 @@ pub struct LoadedConfig {
     pub closure_path: std::path::PathBuf,
     pub closure: gsr::ClosureFile,
     /// `coarse.measured_curves_csv`, resolved and read (checked before anything runs).
-    pub measured: Option<(std::path::PathBuf, Vec<crate::figure::MeasuredPoint>)>,
+    pub measured: Option<crate::figure::MeasuredCurves>,
 }
 
 /// Read `config`, its `[coarse]` / `[[binder]]` sections (with `preset`) and the closure
@@ -207,9 +207,10 @@ pub fn load_file(config: &std::path::Path, preset: Option<&str>) -> Result<Loade
     let measured = match &coarse.measured_curves_csv {
         Some(m) => {
             let path = base.join(m);
-            let points = crate::figure::read_measured(&path)
-                .with_context(|| format!("coarse.measured_curves_csv {}", path.display()))?;
-            Some((path, points))
+            Some(
+                crate::figure::read_measured(&path)
+                    .with_context(|| format!("coarse.measured_curves_csv {}", path.display()))?,
+            )
         }
         None => None,
     };

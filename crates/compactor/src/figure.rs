@@ -18,8 +18,16 @@ pub struct MeasuredPoint {
     pub gmm_percent: f64,
 }
 
+/// A measured-curves file as read: where, its SHA-256 (for provenance), its points.
+#[derive(Debug, Clone)]
+pub struct MeasuredCurves {
+    pub path: std::path::PathBuf,
+    pub sha256: String,
+    pub points: Vec<MeasuredPoint>,
+}
+
 /// Read and check a measured-curves CSV (errors name the file, the row and the field).
-pub fn read_measured(path: &Path) -> Result<Vec<MeasuredPoint>> {
+pub fn read_measured(path: &Path) -> Result<MeasuredCurves> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     let mut r = csv::Reader::from_reader(bytes.as_slice());
     let mut out = Vec::new();
@@ -52,7 +60,11 @@ pub fn read_measured(path: &Path) -> Result<Vec<MeasuredPoint>> {
     if out.is_empty() {
         bail!("{}: no measured points", path.display());
     }
-    Ok(out)
+    Ok(MeasuredCurves {
+        path: path.to_path_buf(),
+        sha256: sha256_bytes(&bytes),
+        points: out,
+    })
 }
 
 /// A simulated curve: binder name and (gyration, %Gmm).
@@ -63,15 +75,12 @@ pub fn write_curves(
     out: &Path,
     curves: &[Curve],
     curves_sha256: &serde_json::Map<String, serde_json::Value>,
-    measured: Option<(&Path, &[MeasuredPoint])>,
+    measured: Option<&MeasuredCurves>,
 ) -> Result<()> {
     if curves.is_empty() {
         return Ok(());
     }
-    let measured_sha = match measured {
-        Some((p, _)) => Some(dem::output::sha256_file(p)?),
-        None => None,
-    };
+    let measured_sha = measured.map(|m| m.sha256.clone());
     let inputs = serde_json::json!({
         "code_version": crate::CODE_VERSION,
         "curves_sha256": curves_sha256,
@@ -80,11 +89,8 @@ pub fn write_curves(
     let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
     let png = out.join("compaction_curves.png");
     let prov_path = out.join("compaction_curves.provenance.json");
-    if let Ok(old) = std::fs::read_to_string(&prov_path) {
-        let old: serde_json::Value = serde_json::from_str(&old).unwrap_or_default();
-        if old["input_sha256"] == input_sha256 && png.exists() {
-            return Ok(());
-        }
+    if crate::outputs::unchanged(&prov_path, &input_sha256, &png) {
+        return Ok(());
     }
     let footer = format!(
         "{} · curves {} · measured {}",
@@ -92,15 +98,11 @@ pub fn write_curves(
         &input_sha256[..12],
         measured_sha.as_deref().map(|s| &s[..12]).unwrap_or("none")
     );
-    let all_points =
-        curves
-            .iter()
-            .flat_map(|c| c.1.iter().copied())
-            .chain(measured.into_iter().flat_map(|m| {
-                m.1.iter()
-                    .map(|p| (p.gyration, p.gmm_percent))
-                    .collect::<Vec<_>>()
-            }));
+    let measured_points = measured.iter().flat_map(|m| &m.points);
+    let all_points = curves
+        .iter()
+        .flat_map(|c| c.1.iter().copied())
+        .chain(measured_points.map(|p| (p.gyration, p.gmm_percent)));
     let (mut n_max, mut lo, mut hi) = (1.0f64, f64::MAX, f64::MIN);
     for (n, g) in all_points {
         n_max = n_max.max(n);
@@ -146,7 +148,7 @@ pub fn write_curves(
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
                 });
         }
-        if let Some((_, points)) = measured {
+        if let Some(MeasuredCurves { points, .. }) = measured {
             let mut labels: Vec<&str> = Vec::new();
             for p in points {
                 if !labels.contains(&p.label.as_str()) {
@@ -195,7 +197,7 @@ mod tests {
     #[test]
     fn measured_curves_are_checked() {
         let (_d, p) = write("label,gyration,gmm_percent\ngnp_0.0,1,85.0\ngnp_0.0,10,90.5\n");
-        assert_eq!(read_measured(&p).unwrap().len(), 2);
+        assert_eq!(read_measured(&p).unwrap().points.len(), 2);
         let (_d, p) = write("label,gyration,gmm_percent\ngnp_0.0,0,85.0\n");
         let e = format!("{:#}", read_measured(&p).unwrap_err());
         assert!(e.contains("row 2: gyration must be >= 1"), "{e}");

@@ -66,14 +66,15 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         });
         let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
         let prov_path = out.join(format!("{}.provenance.json", b.name));
-        if let Ok(old) = std::fs::read_to_string(&prov_path) {
-            let old: serde_json::Value = serde_json::from_str(&old).unwrap_or_default();
-            if old["input_sha256"] == input_sha256 && out.join(format!("{}.csv", b.name)).exists() {
-                if !quiet {
-                    eprintln!("binder {}: inputs unchanged, skipped", b.name);
-                }
-                continue;
+        if unchanged(
+            &prov_path,
+            &input_sha256,
+            &out.join(format!("{}.csv", b.name)),
+        ) {
+            if !quiet {
+                eprintln!("binder {}: inputs unchanged, skipped", b.name);
             }
+            continue;
         }
         if !quiet {
             eprintln!(
@@ -87,7 +88,8 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         }
         // One line per gyration (log-friendly) with the ETA from the last gyration's time.
         let mut last_wall: Option<f64> = None;
-        let (mut warned, mut warned_gmm, mut warned_overlap) = (false, false, false);
+        // Each regime warning is printed once per binder.
+        let mut warned = [false; 3];
         let total = cfg.gyrations;
         let mut report = |r: &crate::run::GyrationRow| {
             if !quiet {
@@ -102,27 +104,31 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
                     "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa I {:.2e} overlap/d {:.2e} lub/contact {ratio} wall {:.0} s ETA {eta}",
                     b.name, r.gyration, r.gmm_percent, r.phi_coarse, r.plate_pressure_pa, r.inertial_number, r.mean_overlap_fraction, r.wall_s
                 );
-                if r.inertial_number > cfg.levers.max_inertial_number && !warned {
-                    eprintln!(
-                        "  {}: warning: measured inertial number {:.2e} above coarse.levers.max_inertial_number = {} (the nominal estimate passed; the column inertial_number records every gyration)",
-                        b.name, r.inertial_number, cfg.levers.max_inertial_number
-                    );
-                    warned = true;
-                }
-                if r.mean_overlap_fraction > cfg.levers.max_overlap_fraction && !warned_overlap {
-                    eprintln!(
-                        "  {}: warning: measured mean overlap/d {:.2e} above coarse.levers.max_overlap_fraction = {} (the estimate (p/E)^(2/3) passed; the column mean_overlap_fraction records every gyration)",
-                        b.name, r.mean_overlap_fraction, cfg.levers.max_overlap_fraction
-                    );
-                    warned_overlap = true;
-                }
-                if r.gmm_percent > 100.0 && !warned_gmm {
-                    eprintln!(
-                        "  {}: note: %Gmm {:.1} > 100: the simulated coarse skeleton (phi_coarse {:.3}) is denser than the mix's FAM volume allows (FAM/coarse volume {:.2}); the coating has no volume in the DEM (README, compactor: %Gmm)",
-                        b.name, r.gmm_percent, r.phi_coarse, mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg
-                    );
-                    warned_gmm = true;
-                }
+                let l = &cfg.levers;
+                let mut once = |k: usize, hit: bool, msg: &dyn Fn() -> String| {
+                    if hit && !warned[k] {
+                        eprintln!("  {}: {}", b.name, msg());
+                        warned[k] = true;
+                    }
+                };
+                once(0, r.inertial_number > l.max_inertial_number, &|| {
+                    format!(
+                    "warning: measured inertial number {:.2e} above coarse.levers.max_inertial_number = {} (the nominal estimate passed; the column inertial_number records every gyration)",
+                    r.inertial_number, l.max_inertial_number
+                )
+                });
+                once(1, r.mean_overlap_fraction > l.max_overlap_fraction, &|| {
+                    format!(
+                    "warning: measured mean overlap/d {:.2e} above coarse.levers.max_overlap_fraction = {} (the estimate (p/E)^(2/3) passed; the column mean_overlap_fraction records every gyration)",
+                    r.mean_overlap_fraction, l.max_overlap_fraction
+                )
+                });
+                once(2, r.gmm_percent > 100.0, &|| {
+                    format!(
+                    "note: %Gmm {:.1} > 100: the simulated coarse skeleton (phi_coarse {:.3}) is denser than the mix's FAM volume allows (FAM/coarse volume {:.2}); the coating has no volume in the DEM (README, compactor: %Gmm)",
+                    r.gmm_percent, r.phi_coarse, mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg
+                )
+                });
             }
             last_wall = Some(r.wall_s);
         };
@@ -186,9 +192,18 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
     }
-    let measured = measured.as_ref().map(|(p, m)| (p.as_path(), m.as_slice()));
-    write_summary(&cfg, &binders, out, measured)?;
+    write_summary(&cfg, &binders, out, measured.as_ref())?;
     Ok(true)
+}
+
+/// Whether `output` exists and the provenance file beside it records `input_sha256`: then
+/// the output is current and is not rewritten.
+pub(crate) fn unchanged(provenance: &Path, input_sha256: &str, output: &Path) -> bool {
+    let Ok(text) = std::fs::read_to_string(provenance) else {
+        return false;
+    };
+    let old: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    old["input_sha256"] == input_sha256 && output.exists()
 }
 
 /// Ranges over the gyrations of the measured regime (the levers' consequences).
@@ -219,7 +234,7 @@ fn write_summary(
     cfg: &crate::config::CoarseConfig,
     binders: &[crate::config::Binder],
     out: &Path,
-    measured: Option<(&Path, &[crate::figure::MeasuredPoint])>,
+    measured: Option<&crate::figure::MeasuredCurves>,
 ) -> Result<()> {
     let mut header = vec![
         "binder".to_string(),

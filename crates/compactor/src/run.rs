@@ -4,6 +4,7 @@
 use crate::config::{Binder, CoarseConfig, Regime};
 use crate::mix::MixSummary;
 use crate::mould::scene_text;
+use crate::probe::sorted_sum;
 use anyhow::{bail, Context, Result};
 use dem::bodies::{Load, Orbit, Precession};
 use dem::simulation::Simulation;
@@ -129,7 +130,9 @@ struct Checkpoint {
     progress: Progress,
 }
 
-fn save(ctl: &RunControl, sim: &Simulation, pr: &Progress) -> Result<()> {
+/// Record the wall time so far in `pr` and write the checkpoint (if any).
+fn save(ctl: &RunControl, sim: &Simulation, pr: &mut Progress, wall_s: f64) -> Result<()> {
+    pr.wall_s = wall_s;
     if let Some(path) = &ctl.checkpoint {
         let c = Checkpoint {
             input_sha256: ctl.input_sha256.clone(),
@@ -174,7 +177,6 @@ pub fn run_binder(
     let n = p.len();
     // Sums in a fixed order (the engine re-sorts particles; a resumed run must give the
     // same bits).
-    let sorted_sum = crate::probe::sorted_sum;
     let coarse_volume = sorted_sum(
         p.radius
             .iter()
@@ -229,7 +231,7 @@ pub fn run_binder(
                     "binder {}: the mix did not settle within {FILL_MAX_S} s (kinetic energy \
                      {:.3e} J, threshold {threshold:.3e} J = coarse.settle_energy_fraction x M g <d>)",
                     binder.name,
-                    kinetic(&sim)
+                    ke
                 );
             }
         }
@@ -255,8 +257,7 @@ pub fn run_binder(
         };
         pr.z_top = Some(z_top);
         snapshot(&sim, 0, &mut pr.series)?;
-        pr.wall_s = wall(&start);
-        save(ctl, &sim, &pr)?;
+        save(ctl, &sim, &mut pr, wall(&start))?;
     }
     let z_top = pr.z_top.expect("set after filling");
     let area = std::f64::consts::PI * geom.radius_m.powi(2);
@@ -279,8 +280,7 @@ pub fn run_binder(
         let t0 = sim.time;
         set_gyration(&mut sim, tilt, rate, t0);
         pr.ramped = true;
-        pr.wall_s = wall(&start);
-        save(ctl, &sim, &pr)?;
+        save(ctl, &sim, &mut pr, wall(&start))?;
     }
     // 4. Gyrations.
     let first = pr.rows.len() as u32 + 1;
@@ -330,8 +330,7 @@ pub fn run_binder(
         }
         progress(&row);
         pr.rows.push(row);
-        pr.wall_s = wall(&start);
-        save(ctl, &sim, &pr)?;
+        save(ctl, &sim, &mut pr, wall(&start))?;
     }
     Ok(BinderRun::Done(Box::new(Outcome {
         rows: pr.rows,

@@ -106,6 +106,19 @@ struct PairParts {
     lubrication: Option<(Vec3, Vec3)>,
 }
 
+impl PairParts {
+    /// Contact + lubrication (force, tangential part); None when neither acts.
+    #[inline(always)]
+    fn total(&self) -> Option<(Vec3, Vec3)> {
+        match (self.contact, self.lubrication) {
+            (Some(c), Some(l)) => Some((c.0 + l.0, c.1 + l.1)),
+            (Some(c), None) => Some(c),
+            (None, Some(l)) => Some(l),
+            (None, None) => None,
+        }
+    }
+}
+
 impl PairCtx<'_> {
     /// Force on i and n x F_t of listed pair q = (i, j); None when nothing acts (history
     /// cleared). `LUB` compiles the lubrication pass in or out, so dry scenes pay nothing.
@@ -119,12 +132,7 @@ impl PairCtx<'_> {
         xi: &mut Vec3,
     ) -> Option<(Vec3, Vec3)> {
         let p = self.parts::<LUB>(i, j, q, shift, xi)?;
-        let (f, ft) = match (p.contact, p.lubrication) {
-            (Some(c), Some(l)) => (c.0 + l.0, c.1 + l.1),
-            (Some(c), None) => c,
-            (None, Some(l)) => l,
-            (None, None) => return None,
-        };
+        let (f, ft) = p.total()?;
         Some((f, p.n.cross(&ft)))
     }
 
@@ -721,21 +729,14 @@ impl Simulation {
     /// Lets a run report how much of the load the fluid carries (issue 6).
     pub fn pair_force_split(&self) -> Vec<(usize, usize, Vec3, Vec3)> {
         let ctx = self.pair_ctx(0.0);
-        let pl = &self.pairs;
         let zero = Vec3::zeros();
         let mut out = Vec::new();
         for i in 0..self.particles.len() {
-            for q in pl.row(i) {
-                let j = pl.partner[q] as usize;
-                let mut xi = pl.hist[q];
-                let p = if self.lubrication.is_some() {
-                    ctx.parts::<true>(i, j, q, pl.shift[q], &mut xi)
-                } else {
-                    ctx.parts::<false>(i, j, q, pl.shift[q], &mut xi)
-                };
-                if let Some(p) = p {
+            for q in self.pairs.row(i) {
+                if let Some(p) = self.parts_now(&ctx, i, q) {
                     let c = p.contact.map_or(zero, |c| c.0);
-                    out.push((i, j, c, p.lubrication.map_or(zero, |l| l.0)));
+                    let l = p.lubrication.map_or(zero, |l| l.0);
+                    out.push((i, self.pairs.partner[q] as usize, c, l));
                 }
             }
         }
@@ -746,14 +747,18 @@ impl Simulation {
     /// (for stress measurements; contact + lubrication).
     pub fn pair_force_now(&self, i: usize, q: usize) -> Option<Vec3> {
         let ctx = self.pair_ctx(0.0);
-        let mut xi = self.pairs.hist[q];
-        let j = self.pairs.partner[q] as usize;
-        let f = if self.lubrication.is_some() {
-            ctx.eval::<true>(i, j, q, self.pairs.shift[q], &mut xi)
+        self.parts_now(&ctx, i, q)?.total().map(|(f, _)| f)
+    }
+
+    /// The parts of listed pair q on i from a copy of its history (the state is untouched).
+    fn parts_now(&self, ctx: &PairCtx, i: usize, q: usize) -> Option<PairParts> {
+        let pl = &self.pairs;
+        let (j, shift, mut xi) = (pl.partner[q] as usize, pl.shift[q], pl.hist[q]);
+        if self.lubrication.is_some() {
+            ctx.parts::<true>(i, j, q, shift, &mut xi)
         } else {
-            ctx.eval::<false>(i, j, q, self.pairs.shift[q], &mut xi)
-        };
-        f.map(|(f, _)| f)
+            ctx.parts::<false>(i, j, q, shift, &mut xi)
+        }
     }
 
     /// Energies now (a few passes over particles and pairs; call at output steps only).
