@@ -2,28 +2,67 @@
 CARGO ?= cargo
 RESULTS := results
 
-.PHONY: help pipeline fine fit test lint bench validate validate-coarse examples build clean
+.PHONY: help pipeline fine fit coarse report audit clean-pipeline test lint bench validate validate-coarse examples build clean
+
+# The pipeline's knobs (make VAR=value): the config, its preset (quick: minutes; paper: the
+# full sweep and the 150 mm mould, hours), where results go, the binaries, how many
+# independent runs (sweep points, binders) go at once, and one binder for `make coarse`.
+CONFIG ?= pipeline.toml
 PRESET ?= quick
+RESULTS ?= results
+BIN ?= ./target/release
+JOBS ?= 2
+BINDER ?=
+# BUILD= (empty) uses the binaries in BIN as they are (the end-to-end test does).
+BUILD ?= build
+
+FINE_DIR = $(RESULTS)/fine/$(PRESET)
+FIT_DIR = $(RESULTS)/fit/$(PRESET)
+COARSE_DIR = $(RESULTS)/compaction/$(PRESET)
+REPORT = $(RESULTS)/$(if $(filter quick,$(PRESET)),REPORT.md,REPORT-$(PRESET).md)
+FINE_ARGS = --config $(CONFIG) --preset $(PRESET) --out $(FINE_DIR)
+COARSE_ARGS = --config $(CONFIG) --preset $(PRESET) --closure $(FIT_DIR)/closure.toml --out $(COARSE_DIR)
 
 help: ## List the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "} {printf "  make %-10s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk 'BEGIN{FS=":.*## "} {printf "  make %-16s %s\n", $$1, $$2}'
+	@echo "  variables: CONFIG=$(CONFIG) PRESET=$(PRESET) RESULTS=$(RESULTS) JOBS=$(JOBS) BINDER=$(BINDER)"
 
 build: ## Release build of every binary
 	$(CARGO) build --release --workspace
 
-pipeline: build ## The end-to-end pipeline (today: the fine-scale sweep and the dem examples; see README)
-	@echo "make pipeline: not yet end to end (issue 7): closure-fit exists (make fit) and the compactor has a"
-	@echo "first run (compactor run, hours on the default mould; README), neither is chained here yet."
-	@echo "Running: the shear-cell sweep (preset $(PRESET)) and the dem example scenes."
-	$(MAKE) fine
-	$(MAKE) examples
+pipeline: $(BUILD) ## Config to report: sweep -> fit -> compactor per binder -> report (PRESET=quick, ~10 min)
+	@t0=$$(date +%s); \
+	for stage in fine fit coarse report; do \
+	  s=$$(date +%s); \
+	  $(MAKE) --no-print-directory $$stage BUILD= || exit 1; \
+	  echo "make pipeline: stage $$stage done in $$(( $$(date +%s) - s )) s"; \
+	done; \
+	echo "make pipeline: PRESET=$(PRESET) done in $$(( $$(date +%s) - t0 )) s; report: $(REPORT)"
 
-fine: build ## Shear-cell sweep of pipeline.toml [fine] (PRESET=quick by default; PRESET= for the full sweep)
-	./target/release/shear-cell run --config pipeline.toml $(if $(PRESET),--preset $(PRESET)) --out $(RESULTS)/fine/$(if $(PRESET),$(PRESET),default)
+fine: $(BUILD) ## Shear-cell sweep of CONFIG [fine] with PRESET, JOBS points at once, into RESULTS/fine/PRESET
+	$(BIN)/shear-cell plan $(FINE_ARGS) --format ids | \
+	  xargs -P $(JOBS) -I{} $(BIN)/shear-cell --threads 1 run $(FINE_ARGS) --point {} --quiet
+	$(BIN)/shear-cell run $(FINE_ARGS)
 
-fit: build ## closure-fit on the sweep of PRESET (results/fit/PRESET/: closure.toml, residuals.csv, plots/)
-	./target/release/closure-fit fit --config pipeline.toml --sweep $(RESULTS)/fine/$(if $(PRESET),$(PRESET),default)/sweep.csv \
-	  --out $(RESULTS)/fit/$(if $(PRESET),$(PRESET),default)/closure.toml --plots $(RESULTS)/fit/$(if $(PRESET),$(PRESET),default)/plots
+fit: $(BUILD) ## closure-fit of that sweep: RESULTS/fit/PRESET/closure.toml, residuals.csv, plots/
+	$(BIN)/closure-fit fit --config $(CONFIG) --sweep $(FINE_DIR)/sweep.csv \
+	  --out $(FIT_DIR)/closure.toml --plots $(FIT_DIR)/plots
+
+coarse: $(BUILD) ## Compactor for every binder (JOBS at once), or BINDER=name, with that closure, into RESULTS/compaction/PRESET
+	$(if $(BINDER),$(BIN)/compactor run $(COARSE_ARGS) --binder $(BINDER),\
+	  $(BIN)/compactor plan $(COARSE_ARGS) --format ids | \
+	  xargs -P $(JOBS) -I{} $(BIN)/compactor --threads 1 run $(COARSE_ARGS) --binder {})
+	$(BIN)/compactor summary $(COARSE_ARGS)
+
+report: ## RESULTS/REPORT.md (PRESET=quick; REPORT-PRESET.md otherwise) from the stages' outputs
+	python3 scripts/report.py report --config $(CONFIG) --preset $(PRESET) --results $(RESULTS) --out $(REPORT)
+
+audit: $(BUILD) ## Walk the chain report -> compaction -> closure -> sweep; fails on any broken hash
+	$(BIN)/closure-fit audit $(FIT_DIR)/closure.toml
+	python3 scripts/report.py audit --config $(CONFIG) --preset $(PRESET) --results $(RESULTS) --out $(REPORT)
+
+clean-pipeline: ## Remove PRESET's pipeline outputs (sweep, fit, compaction, report): the next make pipeline recomputes them
+	rm -rf $(FINE_DIR) $(FIT_DIR) $(COARSE_DIR) $(REPORT)
 
 examples: build ## Run every scene in examples/ into results/examples/NAME/
 	@for f in examples/*.toml; do n=$$(basename $$f .toml); \

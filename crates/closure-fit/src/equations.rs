@@ -32,6 +32,15 @@ fn median(v: &[f64]) -> f64 {
 pub struct Eq8 {
     /// (K, mu_eff, mu_eff_stderr)
     pub obs: Obs,
+    /// K_0 held at this value (then only mu_1 and mu_2 are parameters).
+    pub k_0_held: Option<f64>,
+}
+
+impl Eq8 {
+    /// (mu_1, mu_2, K_0) from the parameter vector, held or not.
+    fn full(&self, p: &[f64]) -> (f64, f64, f64) {
+        (p[0], p[1], self.k_0_held.unwrap_or_else(|| p[2]))
+    }
 }
 
 impl Problem for Eq8 {
@@ -39,21 +48,33 @@ impl Problem for Eq8 {
         "eq8"
     }
     fn names(&self) -> Vec<&'static str> {
-        vec!["mu_1", "mu_2", "k_0"]
+        match self.k_0_held {
+            None => vec!["mu_1", "mu_2", "k_0"],
+            Some(_) => vec!["mu_1", "mu_2"],
+        }
     }
     fn points(&self) -> usize {
         self.obs.len()
     }
     fn physical(&self, t: &[f64]) -> Vec<f64> {
         let mu_1 = t[0].exp();
-        vec![mu_1, mu_1 + t[1].exp(), t[2].exp()]
+        let mut p = vec![mu_1, mu_1 + t[1].exp()];
+        if self.k_0_held.is_none() {
+            p.push(t[2].exp());
+        }
+        p
     }
     fn theta(&self, p: &[f64]) -> Vec<f64> {
-        vec![p[0].ln(), (p[1] - p[0]).ln(), p[2].ln()]
+        let mut t = vec![p[0].ln(), (p[1] - p[0]).ln()];
+        if self.k_0_held.is_none() {
+            t.push(p[2].ln());
+        }
+        t
     }
     fn point(&self, i: usize, p: &[f64]) -> (f64, f64, f64) {
         let (k, y, s) = self.obs[i];
-        (y, p[0] + (p[1] - p[0]) / (1.0 + (p[2] / k).sqrt()), s)
+        let (mu_1, mu_2, k_0) = self.full(p);
+        (y, mu_1 + (mu_2 - mu_1) / (1.0 + (k_0 / k).sqrt()), s)
     }
     /// mu_1 from the low-K quarter, mu_2 above the largest mu, K_0 where mu crosses the
     /// midpoint (the largest K if it never does).
@@ -69,7 +90,16 @@ impl Problem for Eq8 {
             .iter()
             .find(|p| p.1 >= mid)
             .map_or(o[o.len() - 1].0, |p| p.0);
-        vec![mu_1, mu_2, k_0]
+        match self.k_0_held {
+            None => vec![mu_1, mu_2, k_0],
+            // Held K_0: mu_2 from the highest point, mu(K) = mu_1 + (mu_2 - mu_1) x,
+            // x = 1 / (1 + sqrt(K_0 / K)).
+            Some(k0) => {
+                let top = o[o.len() - 1];
+                let x = 1.0 / (1.0 + (k0 / top.0).sqrt());
+                vec![mu_1, (mu_1 + (top.1 - mu_1) / x).max(mu_1 + 0.05)]
+            }
+        }
     }
 }
 

@@ -30,13 +30,25 @@ pub struct Outcome {
     pub a_chi2: Option<f64>,
 }
 
-fn eq8_of(points: &[DataPoint], a: f64) -> Eq8 {
+fn eq8_of(points: &[DataPoint], a: f64, k_0_held: Option<f64>) -> Eq8 {
     Eq8 {
         obs: points
             .iter()
             .map(|p| (p.k(a), p.mu_eff, p.mu_eff_stderr))
             .collect(),
+        k_0_held,
     }
+}
+
+/// Eq. 8, with a held K_0 appended to `params` (standard error 0) so every consumer reads
+/// (mu_1, mu_2, k_0); `names`, `covariance` and `dof` stay those of the fitted parameters.
+fn fit_eq8(points: &[DataPoint], a: f64, k_0_held: Option<f64>) -> Result<FitResult> {
+    let mut r = fit(&eq8_of(points, a, k_0_held))?;
+    if let Some(k0) = k_0_held {
+        r.params.push(k0);
+        r.standard_errors.push(0.0);
+    }
+    Ok(r)
 }
 
 fn eq9_of(points: &[DataPoint], a: f64) -> Eq9 {
@@ -68,35 +80,41 @@ fn eq10_of(points: &[DataPoint], a: f64, phi_m: f64) -> (Eq10, Vec<usize>) {
 }
 
 /// The three fits at a given a.
-fn fits_at(points: &[DataPoint], a: f64) -> Result<(FitResult, FitResult, FitResult, Vec<usize>)> {
-    let eq8 = fit(&eq8_of(points, a))?;
+fn fits_at(
+    points: &[DataPoint],
+    a: f64,
+    k_0_held: Option<f64>,
+) -> Result<(FitResult, FitResult, FitResult, Vec<usize>)> {
+    let eq8 = fit_eq8(points, a, k_0_held)?;
     let eq9 = fit(&eq9_of(points, a))?;
     let (pb10, left_out) = eq10_of(points, a, eq9.params[0]);
     let eq10 = fit(&pb10)?;
     Ok((eq8, eq9, eq10, left_out))
 }
 
-struct CollapseCost<'a>(&'a [DataPoint]);
+struct CollapseCost<'a>(&'a [DataPoint], Option<f64>);
 
 impl CostFunction for CollapseCost<'_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, ln_a: &f64) -> std::result::Result<f64, argmin::core::Error> {
         let a = ln_a.exp();
-        Ok(match (fit(&eq8_of(self.0, a)), fit(&eq9_of(self.0, a))) {
-            (Ok(m), Ok(p)) => m.chi2 + p.chi2,
-            _ => f64::MAX,
-        })
+        Ok(
+            match (fit(&eq8_of(self.0, a, self.1)), fit(&eq9_of(self.0, a))) {
+                (Ok(m), Ok(p)) => m.chi2 + p.chi2,
+                _ => f64::MAX,
+            },
+        )
     }
 }
 
 /// a by the best collapse: the a minimising chi^2(Eq. 8) + chi^2(Eq. 9), with the standard
 /// error from the curvature of that profile (scaled by its residual variance).
-fn collapse_a(points: &[DataPoint]) -> Result<(f64, f64, f64)> {
-    let cost = CollapseCost(points);
+fn collapse_a(points: &[DataPoint], k_0_held: Option<f64>) -> Result<(f64, f64, f64)> {
+    let cost = CollapseCost(points, k_0_held);
     let (lo, hi) = (A_RANGE.0.ln(), A_RANGE.1.ln());
     let solver = BrentOpt::new(lo, hi).set_tolerance(1e-10, 1e-12);
-    let res = Executor::new(CollapseCost(points), solver)
+    let res = Executor::new(CollapseCost(points, k_0_held), solver)
         .configure(|s| s.max_iters(200))
         .run()
         .map_err(|e| FitError::NotConverged {
@@ -153,9 +171,9 @@ fn to_params(
 fn estimate(points: &[DataPoint], opts: &FitOptions) -> Result<GsrParams> {
     let a = match opts.a_mode {
         AMode::Fixed => opts.a_fixed,
-        AMode::Collapse => collapse_a(points)?.0,
+        AMode::Collapse => collapse_a(points, opts.k_0_held)?.0,
     };
-    let (e8, e9, e10, _) = fits_at(points, a)?;
+    let (e8, e9, e10, _) = fits_at(points, a, opts.k_0_held)?;
     Ok(to_params(&e8, &e9, &e10, a, |f, k| f.params[k]))
 }
 
@@ -230,11 +248,13 @@ fn range(points: &[DataPoint], f: impl Fn(&DataPoint) -> f64) -> Range {
 /// Fit everything, or refuse with the reason.
 pub fn run(data: &SweepData, opts: &FitOptions) -> Result<Outcome> {
     let points = &data.points;
-    if points.len() < 4 {
+    let eq8_parameters = if opts.k_0_held.is_some() { 2 } else { 3 };
+    if points.len() <= eq8_parameters {
         return Err(FitError::Refused(format!(
-            "{} usable points ({} dropped: not steady or failed); Eq. 8 has 3 parameters and needs at least 4",
+            "{} usable points ({} dropped: not steady or failed); Eq. 8 has {eq8_parameters} parameters and needs at least {}",
             points.len(),
-            data.dropped.len()
+            data.dropped.len(),
+            eq8_parameters + 1
         )));
     }
     if !(opts.a_fixed.is_finite() && opts.a_fixed >= 0.0) {
@@ -255,11 +275,11 @@ pub fn run(data: &SweepData, opts: &FitOptions) -> Result<Outcome> {
     let (a, se_a, a_chi2) = match opts.a_mode {
         AMode::Fixed => (opts.a_fixed, 0.0, None),
         AMode::Collapse => {
-            let (a, se, c) = collapse_a(points)?;
+            let (a, se, c) = collapse_a(points, opts.k_0_held)?;
             (a, se, Some(c))
         }
     };
-    let (eq8, eq9, eq10, left_out) = fits_at(points, a)?;
+    let (eq8, eq9, eq10, left_out) = fits_at(points, a, opts.k_0_held)?;
     let params = to_params(&eq8, &eq9, &eq10, a, |f, k| f.params[k]);
     params
         .validate("fit")

@@ -57,6 +57,9 @@ struct FitArgs {
     /// Fit only points with K <= this.
     #[arg(long)]
     k_max: Option<f64>,
+    /// Hold K_0 of Eq. 8 at this value (fit mu_1, mu_2 only): for data without a plateau.
+    #[arg(long = "k-0-held")]
+    k_0_held: Option<f64>,
 }
 
 #[derive(Subcommand)]
@@ -102,6 +105,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         seed,
         k_min,
         k_max,
+        k_0_held,
     } = args;
     let base = match &config {
         Some(c) => FitSection::from_config(c)?,
@@ -118,6 +122,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         seed,
         k_min,
         k_max,
+        k_0_held,
     };
     let opts = base.overridden_by(flags).resolve()?;
     // Files in the order of their recorded (relative) names, so `audit` refits identically.
@@ -131,6 +136,40 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         bail!("sweep file {} given twice", w[0].1.display());
     }
     let paths: Vec<PathBuf> = named.into_iter().map(|(_, p)| p).collect();
+    // The fit's own input hash (code, options, every sweep file's bytes, where it writes):
+    // when residuals.provenance.json records it and the outputs exist, nothing is refitted
+    // or rewritten (`make pipeline` reruns a stage only when its inputs changed).
+    let prov_path = dir.join("residuals.provenance.json");
+    let res_path = dir.join("residuals.csv");
+    let input_sha256 = {
+        let files: Vec<(String, String)> = paths
+            .iter()
+            .map(|p| Ok((p.display().to_string(), dem::output::sha256_file(p)?)))
+            .collect::<anyhow::Result<_>>()?;
+        let inputs = serde_json::json!({
+            "code": CODE_VERSION,
+            "options": opts,
+            "sweeps": files,
+            "out": out.display().to_string(),
+            "plots": plots_dir.as_ref().map(|p| p.display().to_string()),
+        });
+        dem::output::sha256_bytes(inputs.to_string().as_bytes())
+    };
+    let recorded = std::fs::read_to_string(&prov_path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .is_some_and(|v| v["input_sha256"] == input_sha256.as_str());
+    let plots_there = plots_dir
+        .as_ref()
+        .is_none_or(|pd| plots::FILES.iter().all(|f| pd.join(f).exists()));
+    if recorded && out.exists() && res_path.exists() && plots_there {
+        println!(
+            "closure-fit: inputs unchanged (input sha256 {}), nothing rewritten: {}",
+            &input_sha256[..12],
+            out.display()
+        );
+        return Ok(());
+    }
     let data = sweep_data::read_sweeps(&paths, &opts)?;
     for d in &data.dropped {
         eprintln!("dropped {} ({}): {}", d.point_id, d.file, d.reason);
@@ -151,11 +190,10 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         );
         plots::write_plots(pd, &data, &outcome, &footer)?;
     }
-    if !dir.as_os_str().is_empty() {
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let res_path = dir.join("residuals.csv");
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     write_atomic(&res_path, &residuals)?;
+    write_atomic(&out, closure.to_toml().as_bytes())?;
+    // Last, so that a run killed before it leaves no record claiming the outputs current.
     let prov = serde_json::json!({
         "code_version": CODE_VERSION,
         "closure_file": out.display().to_string(),
@@ -164,12 +202,9 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         "config_sha256": closure.provenance.config_sha256,
         "seed": opts.seed,
         "options": opts,
+        "input_sha256": input_sha256,
     });
-    write_atomic(
-        &dir.join("residuals.provenance.json"),
-        serde_json::to_string_pretty(&prov)?.as_bytes(),
-    )?;
-    write_atomic(&out, closure.to_toml().as_bytes())?;
+    write_atomic(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
     print!("{}", report::show(&closure));
     println!("\nwrote {} and {}", out.display(), res_path.display());
     Ok(())

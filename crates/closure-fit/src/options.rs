@@ -19,6 +19,9 @@ pub struct FitSection {
     /// Fit range in K = J + a I^2 (with the fixed a); points outside are dropped.
     pub k_min: Option<f64>,
     pub k_max: Option<f64>,
+    /// Hold K_0 of Eq. 8 at this value (fit mu_1 and mu_2 only): for data that do not
+    /// reach the plateau mu_2, where K_0 is not identifiable.
+    pub k_0_held: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -52,6 +55,7 @@ impl FitSection {
             seed: o.seed.or(self.seed),
             k_min: o.k_min.or(self.k_min),
             k_max: o.k_max.or(self.k_max),
+            k_0_held: o.k_0_held.or(self.k_0_held),
         }
     }
 
@@ -66,8 +70,13 @@ impl FitSection {
             seed: self.seed.unwrap_or(d.seed),
             k_min: self.k_min,
             k_max: self.k_max,
+            k_0_held: self.k_0_held,
         };
-        for (v, n) in [(o.k_min, "fit.k_min"), (o.k_max, "fit.k_max")] {
+        for (v, n) in [
+            (o.k_min, "fit.k_min"),
+            (o.k_max, "fit.k_max"),
+            (o.k_0_held, "fit.k_0_held"),
+        ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(FitError::Refused(format!(

@@ -143,6 +143,13 @@ fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// Write the three figures into `dir` (created if missing).
+/// The files [`write_plots`] writes.
+pub const FILES: [&str; 3] = [
+    "fig5_mu_eff_vs_k.png",
+    "fig5_phi_vs_k.png",
+    "fig6_mu_over_k_vs_phi.png",
+];
+
 pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let p = &o.params;
@@ -180,7 +187,7 @@ pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> R
             .chain(mu.curve.iter().map(|c| c.1)),
     );
     draw(
-        &dir.join("fig5_mu_eff_vs_k.png"),
+        &dir.join(FILES[0]),
         "Effective friction against K (paper Fig. 5)",
         "K = J + a I²  (-)",
         "mu_eff = tau / sigma  (-)",
@@ -202,7 +209,7 @@ pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> R
             .chain(phi.curve.iter().map(|c| c.1)),
     );
     draw(
-        &dir.join("fig5_phi_vs_k.png"),
+        &dir.join(FILES[1]),
         "Solid fraction against K (paper Fig. 5)",
         "K = J + a I²  (-)",
         "phi  (-)",
@@ -237,7 +244,7 @@ pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> R
             .flat_map(|f| f.1.iter().flat_map(|q| [q.2, q.3])),
     );
     draw(
-        &dir.join("fig6_mu_over_k_vs_phi.png"),
+        &dir.join(FILES[2]),
         "mu_eff / K against phi (paper Fig. 6)",
         "phi  (-)",
         "mu_eff / K  (-)",

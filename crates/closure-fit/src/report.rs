@@ -113,9 +113,14 @@ pub fn show(c: &ClosureFile) -> String {
     s += "parameter     value          std. error     95 % bootstrap               paper (Table 2, Eq. 10)  (value - paper) / se\n";
     let se = c.standard_errors.map(|e| e.named());
     let boot = c.fit.as_ref().and_then(|f| f.bootstrap.as_ref());
+    let k_0_held = c.fit.as_ref().and_then(|f| f.options.k_0_held).is_some();
     for (k, (v, name)) in c.parameters.named().iter().enumerate() {
         let e = se.map(|e| e[k].0);
-        let e_s = e.map_or("-".to_string(), |e| format!("{e:.4e}"));
+        let e_s = if k_0_held && *name == "k_0" {
+            "held".to_string()
+        } else {
+            e.map_or("-".to_string(), |e| format!("{e:.4e}"))
+        };
         let b_s = boot.map_or("-".to_string(), |b| {
             format!(
                 "[{:.4e}, {:.4e}]",
@@ -156,9 +161,9 @@ pub fn show(c: &ClosureFile) -> String {
             );
         }
         s += &format!(
-            "options: a_mode = {:?}, a = {}, include_unsteady = {}, bootstrap_samples = {}, seed = {}, k range {:?}..{:?}\n",
+            "options: a_mode = {:?}, a = {}, include_unsteady = {}, bootstrap_samples = {}, seed = {}, k range {:?}..{:?}, k_0 held at {:?}\n",
             f.options.a_mode, f.options.a_fixed, f.options.include_unsteady, f.options.bootstrap_samples, f.options.seed,
-            f.options.k_min, f.options.k_max
+            f.options.k_min, f.options.k_max, f.options.k_0_held
         );
         s += &format!("dropped points: {}\n", f.dropped.len());
         for d in &f.dropped {

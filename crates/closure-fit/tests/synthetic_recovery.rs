@@ -10,22 +10,23 @@
 //! time, so coverage is the honest form of "recovers each parameter within 2 errors".)
 mod common;
 use closure_fit::fit;
-use common::{data, rows, spec, Truth};
+use common::{data, rows, spec, Spec, Truth};
 use gsr::closure_file::FitOptions;
 use gsr::GsrParams;
 
 const SEEDS: u64 = 40;
 
-fn study(truth: Truth, names: &[&str]) {
+fn study(s: Spec, opts: FitOptions, names: &[&str]) {
     let p = GsrParams::paper_table2();
-    let s = spec(truth);
-    let opts = FitOptions::default();
     let truth_of = |n: &str| p.named().iter().find(|x| x.1 == n).unwrap().0;
     let mut est: Vec<Vec<f64>> = vec![vec![]; names.len()];
     let mut se: Vec<Vec<f64>> = vec![vec![]; names.len()];
     for seed in 0..SEEDS {
         let o = fit::run(&data(&rows(&p, &s, seed)), &opts)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        if let Some(k0) = opts.k_0_held {
+            assert_eq!((o.params.k_0, o.standard_errors.k_0), (k0, 0.0));
+        }
         for (k, n) in names.iter().enumerate() {
             let v = o.params.named().iter().find(|x| x.1 == *n).unwrap().0;
             let e = o
@@ -70,7 +71,29 @@ fn check(n: &str, t: f64, est: &[f64], se: &[f64]) {
 
 #[test]
 fn eq8_and_eq9_recover_table2_with_honest_errors() {
-    study(Truth::Eq8Eq9, &["mu_1", "mu_2", "k_0", "phi_m", "b"]);
+    study(
+        spec(Truth::Eq8Eq9),
+        FitOptions::default(),
+        &["mu_1", "mu_2", "k_0", "phi_m", "b"],
+    );
+}
+
+/// K_0 held (`[fit] k_0_held`, the pipeline's default): data that stop at K = 1e-2, well
+/// below the plateau (Eq. 8 is there a sixth of the way from mu_1 to mu_2), still give
+/// mu_1 and mu_2 with honest errors when K_0 is held at its true value, and K_0 comes back
+/// as held (its value, standard error 0).
+#[test]
+fn held_k0_recovers_mu_1_and_mu_2_below_the_plateau() {
+    let p = GsrParams::paper_table2();
+    let s = Spec {
+        k_decades: (-5.0, -2.0),
+        ..spec(Truth::Eq8Eq9)
+    };
+    let opts = FitOptions {
+        k_0_held: Some(p.k_0),
+        ..FitOptions::default()
+    };
+    study(s, opts, &["mu_1", "mu_2", "phi_m", "b"]);
 }
 
 /// Eq. 10 on its own (phi_m at its true value): data drawn from Eq. 9 and Eq. 10 are not

@@ -196,14 +196,26 @@ pub struct LoadedConfig {
 
 /// Read `config`, its `[coarse]` / `[[binder]]` sections (with `preset`) and the closure
 /// file, which must load and verify.
-pub fn load_file(config: &std::path::Path, preset: Option<&str>) -> Result<LoadedConfig> {
+/// `closure` (a path from the working directory, e.g. `make fit`'s output) replaces
+/// `coarse.closure_file`, and is what the outputs record.
+pub fn load_file(
+    config: &std::path::Path,
+    preset: Option<&str>,
+    closure: Option<&std::path::Path>,
+) -> Result<LoadedConfig> {
     let text =
         std::fs::read_to_string(config).with_context(|| format!("reading {}", config.display()))?;
-    let (coarse, binders) = load(&text, preset)?;
+    let (mut coarse, binders) = load(&text, preset)?;
     let base = config.parent().unwrap_or(std::path::Path::new("."));
-    let closure_path = base.join(&coarse.closure_file);
+    let (closure_path, what) = match closure {
+        Some(c) => {
+            coarse.closure_file = c.display().to_string();
+            (c.to_path_buf(), "--closure")
+        }
+        None => (base.join(&coarse.closure_file), "coarse.closure_file"),
+    };
     let closure = gsr::ClosureFile::load(&closure_path)
-        .with_context(|| format!("coarse.closure_file {}", closure_path.display()))?;
+        .with_context(|| format!("{what} {}", closure_path.display()))?;
     let measured = match &coarse.measured_curves_csv {
         Some(m) => {
             let path = base.join(m);

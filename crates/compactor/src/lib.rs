@@ -7,9 +7,11 @@ pub mod figure;
 pub mod mix;
 pub mod mould;
 pub mod outputs;
+pub mod plan;
 pub mod probe;
 pub mod report;
 pub mod run;
+pub mod slope_figure;
 
 pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 

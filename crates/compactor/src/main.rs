@@ -1,6 +1,6 @@
-//! `compactor mix|run`: thin command line over the library.
+//! `compactor mix|run|summary|plan`: thin command line over the library.
 use anyhow::Result;
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -17,27 +17,60 @@ struct Cli {
     cmd: Cmd,
 }
 
+/// What every subcommand reads.
+#[derive(Args)]
+struct Input {
+    #[arg(long, default_value = "pipeline.toml")]
+    config: PathBuf,
+    #[arg(long)]
+    preset: Option<String>,
+    /// Closure file replacing coarse.closure_file (path from the working directory).
+    #[arg(long)]
+    closure: Option<PathBuf>,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Mix design, coating and closure check per binder, particle counts.
     Mix {
-        #[arg(long, default_value = "pipeline.toml")]
-        config: PathBuf,
-        #[arg(long)]
-        preset: Option<String>,
+        #[command(flatten)]
+        input: Input,
     },
     /// Compaction run per binder (all, or --binder NAME): DIR/<binder>.csv and provenance.
     Run {
-        #[arg(long, default_value = "pipeline.toml")]
-        config: PathBuf,
-        #[arg(long)]
-        preset: Option<String>,
+        #[command(flatten)]
+        input: Input,
         #[arg(long)]
         binder: Option<String>,
         #[arg(long, default_value = "results/compaction")]
         out: PathBuf,
         #[arg(long)]
         quiet: bool,
+    },
+    /// DIR/summary.csv and the figures from the curves already in DIR (after per-binder
+    /// runs, e.g. cluster tasks); simulates nothing.
+    Summary {
+        #[command(flatten)]
+        input: Input,
+        #[arg(long, default_value = "results/compaction")]
+        out: PathBuf,
+    },
+    /// The binder runs with their particles, time step and estimated cost; `--format ids`
+    /// lists the names, `--format slurm` writes a job-array submission script.
+    Plan {
+        #[command(flatten)]
+        input: Input,
+        #[arg(long, value_enum, default_value = "table")]
+        format: compactor::plan::PlanFormat,
+        /// Output folder of the runs (for --format slurm).
+        #[arg(long, default_value = "results/compaction")]
+        out: PathBuf,
+        /// CPUs per array task (for --format slurm).
+        #[arg(long, default_value_t = 1)]
+        cpus: u32,
+        /// Where the script goes (default: standard output).
+        #[arg(long)]
+        script: Option<PathBuf>,
     },
 }
 
@@ -48,28 +81,55 @@ fn main() -> ExitCode {
 
 fn run(cmd: Cmd) -> Result<()> {
     match cmd {
-        Cmd::Mix { config, preset } => {
-            let c = compactor::config::load_file(&config, preset.as_deref())?;
+        Cmd::Mix { input: i } => {
+            let c =
+                compactor::config::load_file(&i.config, i.preset.as_deref(), i.closure.as_deref())?;
             print!(
                 "{}",
                 compactor::report::report(&c.coarse, &c.binders, &c.closure)?
             );
         }
         Cmd::Run {
-            config,
-            preset,
+            input: i,
             binder,
             out,
             quiet,
         } => {
             let opts = compactor::outputs::RunOptions {
-                preset,
+                preset: i.preset,
+                closure: i.closure,
                 binder,
                 out,
                 quiet,
                 stop_after_gyrations: None,
             };
-            compactor::outputs::run_all(&config, &opts)?;
+            compactor::outputs::run_all(&i.config, &opts)?;
+        }
+        Cmd::Summary { input: i, out } => {
+            let opts = compactor::outputs::RunOptions {
+                preset: i.preset,
+                closure: i.closure,
+                out,
+                ..Default::default()
+            };
+            compactor::outputs::summarise(&i.config, &opts)?;
+        }
+        Cmd::Plan {
+            input: i,
+            format,
+            out,
+            cpus,
+            script,
+        } => {
+            let opts = compactor::plan::PlanOptions {
+                preset: i.preset,
+                closure: i.closure,
+                format,
+                out,
+                cpus,
+                script,
+            };
+            compactor::plan::plan(&i.config, &opts)?;
         }
     }
     Ok(())

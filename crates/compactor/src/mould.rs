@@ -32,9 +32,14 @@ pub fn geometry(cfg: &CoarseConfig, mix: &MixSummary) -> MouldGeometry {
     // The inserted column must stay inside the tilted mould over its height.
     let tan = cfg.gyration_angle_rad().tan();
     let column = |half: f64| coarse_mass / rho / (PHI_LOOSE * 4.0 * half * half) + dmax;
+    let fit = |half: f64| (r - 0.5 * dmax - column(half) * tan) / 2f64.sqrt() - 0.5 * dmax;
     let mut half = (r - dmax) / 2f64.sqrt();
-    for _ in 0..20 {
-        half = (r - 0.5 * dmax - column(half) * tan) / 2f64.sqrt() - 0.5 * dmax;
+    for _ in 0..50 {
+        half = fit(half);
+    }
+    // No fixed point (the column too tall for the tilt): reported by `scene_text`.
+    if !(half >= 0.5 * dmax && (fit(half) - half).abs() <= 1e-6 * r) {
+        half = f64::NAN;
     }
     let height = column(half);
     MouldGeometry {
@@ -55,6 +60,16 @@ pub fn scene_text(
     closure_path: &Path,
 ) -> Result<(String, MouldGeometry)> {
     let g = geometry(cfg, mix);
+    if !g.insert_half_side_m.is_finite() {
+        anyhow::bail!(
+            "coarse.mould_diameter_m = {} m is too narrow to insert {} kg of loose mix (the \
+             inserted column must clear the tilted mould by half the largest sieve, {} m): \
+             widen the mould or lower coarse.specimen_mass_kg",
+            cfg.mould_diameter_m,
+            cfg.specimen_mass_kg,
+            0.5 * cfg.mix.sieves_m[0]
+        );
+    }
     let tilt = cfg.gyration_angle_rad();
     let dmax = cfg.mix.sieves_m[0];
     let classes = mix
@@ -183,5 +198,57 @@ fn serde_plain(m: &gsr::EtaMapping) -> String {
     match serde_json::to_value(m) {
         Ok(serde_json::Value::String(s)) => s,
         _ => unreachable!("EtaMapping serialises as a string"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CFG: &str = r#"
+[coarse]
+closure_file = "unused"
+mould_diameter_m = 0.04
+specimen_mass_kg = 0.025
+[coarse.mix]
+sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
+passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
+binder_mass_fraction = 0.055
+binder_density_kg_m3 = 1030.0
+aggregate_density_kg_m3 = 2650.0
+coarse_min_m = 2.36e-3
+mastic_max_m = 0.3e-3
+[coarse.preset.narrow]
+mould_diameter_m = 0.025
+[[binder]]
+name = "b240"
+eta_fl_pa_s = 0.24
+"#;
+
+    /// The loose column fits the tilted mould: its corners clear the wall by half the
+    /// largest sieve at the column's top (the fixed point of `geometry`); a mould too narrow
+    /// for the mass has no such column and is refused, naming the fields.
+    #[test]
+    fn insert_column_clears_the_tilted_mould_or_is_refused() {
+        let (cfg, binders) = crate::config::load(CFG, None).unwrap();
+        let mix = cfg.mix.summary().unwrap();
+        let g = geometry(&cfg, &mix);
+        let (dmax, tan) = (cfg.mix.sieves_m[0], cfg.gyration_angle_rad().tan());
+        let corner = 2f64.sqrt() * (g.insert_half_side_m + 0.5 * dmax);
+        let clearance = g.radius_m - corner - g.insert_height_m * tan;
+        assert!(
+            (clearance - 0.5 * dmax).abs() < 1e-9,
+            "clearance {clearance}"
+        );
+        let (cfg, _) = crate::config::load(CFG, Some("narrow")).unwrap();
+        let mix = cfg.mix.summary().unwrap();
+        let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
+        let e = scene_text(&cfg, &mix, &binders[0], &regime, Path::new("unused"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("coarse.mould_diameter_m = 0.025") && e.contains("specimen_mass_kg"),
+            "{e}"
+        );
     }
 }

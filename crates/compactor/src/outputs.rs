@@ -9,6 +9,8 @@ use std::path::Path;
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
     pub preset: Option<String>,
+    /// Closure file replacing `coarse.closure_file` (path from the working directory).
+    pub closure: Option<std::path::PathBuf>,
     /// Only this binder (default: every one).
     pub binder: Option<String>,
     pub out: std::path::PathBuf,
@@ -32,7 +34,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         closure_path,
         closure,
         measured,
-    } = crate::config::load_file(config, preset)?;
+    } = crate::config::load_file(config, preset, opts.closure.as_deref())?;
     let closure_abs = std::fs::canonicalize(&closure_path)?;
     let mix = cfg.mix.summary()?;
     let geom = crate::mould::geometry(&cfg, &mix);
@@ -192,8 +194,21 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
     }
-    write_summary(&cfg, &binders, out, measured.as_ref())?;
+    // One binder (a cluster task, or one of several run at once): the summary is left to
+    // `compactor summary` or a run over every binder, so that tasks never race on it.
+    if only.is_none() {
+        write_summary(&cfg, &binders, out, measured.as_ref())?;
+    }
     Ok(true)
+}
+
+/// `compactor summary`: `DIR/summary.csv` and the figures from the curves already in `DIR`
+/// (nothing is simulated; rewritten only when a curve changed).
+pub fn summarise(config: &Path, opts: &RunOptions) -> Result<()> {
+    let c = crate::config::load_file(config, opts.preset.as_deref(), opts.closure.as_deref())?;
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("creating {}", opts.out.display()))?;
+    write_summary(&c.coarse, &c.binders, &opts.out, c.measured.as_ref())
 }
 
 /// Whether `output` exists and the provenance file beside it records `input_sha256`: then
@@ -254,6 +269,7 @@ fn write_summary(
     w.write_record(&header)?;
     let mut hashes = serde_json::Map::new();
     let mut curves: Vec<crate::figure::Curve> = Vec::new();
+    let mut slopes: Vec<crate::slope_figure::SlopePoint> = Vec::new();
     for b in binders {
         let path = out.join(format!("{}.csv", b.name));
         let Ok(bytes) = std::fs::read(&path) else {
@@ -275,6 +291,9 @@ fn write_summary(
         let f = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         let sg = crate::curve::slope(&n, &gmm);
         let sp = crate::curve::slope(&n, &phi);
+        if let Some((s, se, _)) = sg {
+            slopes.push((b.name.clone(), b.eta_fl_pa_s, s, se));
+        }
         let mut rec = vec![
             b.name.clone(),
             b.eta_fl_pa_s.to_string(),
@@ -293,6 +312,7 @@ fn write_summary(
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
     crate::figure::write_curves(out, &curves, &hashes, measured)?;
+    crate::slope_figure::write_slopes(out, &slopes, &sha256_bytes(&bytes))?;
     // Unchanged curves: nothing is rewritten.
     if std::fs::read(out.join("summary.csv")).ok().as_deref() == Some(bytes.as_slice()) {
         return Ok(());

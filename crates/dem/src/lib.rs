@@ -28,6 +28,7 @@ pub mod particles;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
+pub mod slurm;
 pub mod stress;
 pub mod timestep;
 pub mod walls;

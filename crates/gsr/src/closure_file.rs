@@ -122,6 +122,11 @@ pub struct FitOptions {
     /// Fit range in K (computed with `a_fixed`): points outside are dropped, with reason.
     pub k_min: Option<f64>,
     pub k_max: Option<f64>,
+    /// K_0 of Eq. 8 held at this value instead of fitted (only mu_1 and mu_2 are fitted;
+    /// its standard error is recorded as 0). For data that never bend toward the plateau
+    /// mu_2, where K_0 is not identifiable (closure-fit refuses the three-parameter fit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_0_held: Option<f64>,
 }
 
 impl Default for FitOptions {
@@ -134,6 +139,7 @@ impl Default for FitOptions {
             seed: 1,
             k_min: None,
             k_max: None,
+            k_0_held: None,
         }
     }
 }

@@ -38,13 +38,35 @@ enum Cmd {
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
     },
-    /// List the points with their physical parameters, levers and estimated cost.
+    /// List the points with their physical parameters, levers and estimated cost, or
+    /// (`--format slurm`) write a Slurm job-array submission script of the sweep.
     Plan {
         #[arg(long, default_value = "pipeline.toml")]
         config: PathBuf,
         #[arg(long)]
         preset: Option<String>,
+        #[arg(long, value_enum, default_value = "table")]
+        format: PlanFormat,
+        /// Output folder the jobs write (default results/fine/NAME), for `--format slurm`.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// CPUs per array task, for `--format slurm`.
+        #[arg(long, default_value_t = 1)]
+        cpus: u32,
+        /// Where the script goes (default: standard output), for `--format slurm`.
+        #[arg(long)]
+        script: Option<PathBuf>,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PlanFormat {
+    /// Points, levers, time step and estimated cost.
+    Table,
+    /// One point id per line (for scripts: `xargs -P`).
+    Ids,
+    /// A Slurm job-array submission script.
+    Slurm,
 }
 
 fn main() -> ExitCode {
@@ -70,32 +92,36 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 &SweepOptions {
                     out: out.clone(),
                     preset,
-                    point,
+                    point: point.clone(),
                     quiet,
                     checkpoint_every_steps: None,
                     stop_after_steps,
                 },
             )?;
-            println!(
-                "{} point(s) in {}",
-                rows.len(),
-                out.join("sweep.csv").display()
-            );
+            if point.is_none() {
+                println!(
+                    "{} point(s) in {}",
+                    rows.len(),
+                    out.join("sweep.csv").display()
+                );
+            } else if let Some(id) = &point {
+                println!(
+                    "point {id} done in {} (a run without --point assembles sweep.csv)",
+                    out.join("points").join(id).display()
+                );
+            }
         }
-        Cmd::Plan { config, preset } => {
+        Cmd::Plan {
+            config,
+            preset,
+            format,
+            out,
+            cpus,
+            script,
+        } => {
             let text = std::fs::read_to_string(&config)?;
             let cfg = shear_cell::config::load(&text, preset.as_deref())?;
-            println!(
-                "{:<8} {:>12} {:>10} {:>12} {:>12} {:>12} {:>12} {:>14}",
-                "point_id",
-                "eta_fl_pa_s",
-                "sigma_pa",
-                "v_wall_m_s",
-                "E_pa",
-                "dt_s",
-                "est_steps",
-                "est_particle_steps"
-            );
+            let mut rows = Vec::new();
             for p in cfg.resolve()? {
                 // The time step is the one the run will use: build the point's scene.
                 let (scene, g) = shear_cell::cell::scene_text(&cfg, &p)?;
@@ -109,27 +135,76 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 let t_compress = travel / shear_cell::run::compression_speed(&cfg, p.sigma_pa)
                     + 5.0 * t_inertial;
                 let steps = ((strain / rate + t_compress) / sim.dt).ceil();
-                println!(
-                    "{:<8} {:>12.4e} {:>10.4e} {:>12.4e} {:>12.4e} {:>12.3e} {:>12.3e} {:>14.3e}",
-                    p.point_id,
-                    p.eta_fl_pa_s,
-                    p.sigma_pa,
-                    p.v_wall_m_s,
-                    p.youngs_modulus_pa,
-                    sim.dt,
-                    steps,
-                    steps * sim.particles.len() as f64
-                );
+                rows.push((p, sim.dt, steps, steps * sim.particles.len() as f64));
             }
-            println!(
-                "(compression, then shear at the nominal wall speed for a strain of {} + {}; the \
-                 adaptive transient may extend it up to {} + {})",
-                cfg.transient_strain,
-                cfg.measure_strain,
-                cfg.max_transient_strain,
-                cfg.measure_strain
-            );
+            match format {
+                PlanFormat::Table => {
+                    println!(
+                        "{:<8} {:>12} {:>10} {:>12} {:>12} {:>12} {:>12} {:>14}",
+                        "point_id",
+                        "eta_fl_pa_s",
+                        "sigma_pa",
+                        "v_wall_m_s",
+                        "E_pa",
+                        "dt_s",
+                        "est_steps",
+                        "est_particle_steps"
+                    );
+                    for (p, dt, steps, ps) in &rows {
+                        println!(
+                            "{:<8} {:>12.4e} {:>10.4e} {:>12.4e} {:>12.4e} {:>12.3e} {:>12.3e} {:>14.3e}",
+                            p.point_id, p.eta_fl_pa_s, p.sigma_pa, p.v_wall_m_s, p.youngs_modulus_pa, dt, steps, ps
+                        );
+                    }
+                    println!(
+                        "(compression, then shear at the nominal wall speed for a strain of {} + {}; the \
+                         adaptive transient may extend it up to {} + {})",
+                        cfg.transient_strain,
+                        cfg.measure_strain,
+                        cfg.max_transient_strain,
+                        cfg.measure_strain
+                    );
+                }
+                PlanFormat::Ids => {
+                    for r in &rows {
+                        println!("{}", r.0.point_id);
+                    }
+                }
+                PlanFormat::Slurm => {
+                    let out = out.unwrap_or_else(|| PathBuf::from("results/fine").join(&cfg.name));
+                    let worst = rows.iter().map(|r| r.3).fold(0.0, f64::max);
+                    let job = dem::slurm::JobArray {
+                        name: format!("shear-cell-{}", cfg.name),
+                        workdir: std::env::current_dir()?.display().to_string(),
+                        tasks: rows.iter().map(|r| r.0.point_id.clone()).collect(),
+                        task_command: format!(
+                            "./target/release/shear-cell --threads $CPUS run {} --point $TASK --quiet",
+                            stage_args(&config, preset.as_deref(), &out)
+                        ),
+                        final_commands: vec![
+                            format!(
+                                "./target/release/shear-cell run {} --quiet",
+                                stage_args(&config, preset.as_deref(), &out)
+                            ),
+                            "# then the fit (closure-fit), e.g. `make fit` with the same CONFIG/PRESET/RESULTS".into(),
+                        ],
+                        cpus_per_task: cpus,
+                        time_limit_s: dem::slurm::time_limit_s(worst, cpus),
+                        log_dir: out.join("slurm").display().to_string(),
+                    };
+                    dem::slurm::emit(&job, script.as_deref())?;
+                }
+            }
         }
     }
     Ok(())
+}
+
+/// `--config C [--preset P] --out O`, quoted for bash.
+fn stage_args(config: &std::path::Path, preset: Option<&str>, out: &std::path::Path) -> String {
+    dem::slurm::flags(&[
+        ("--config", Some(config.display().to_string())),
+        ("--preset", preset.map(str::to_string)),
+        ("--out", Some(out.display().to_string())),
+    ])
 }

@@ -228,6 +228,14 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
             }
         }
     }
+    // A single point (a cluster task) writes only its own folder: tasks running at once
+    // must not race on sweep.csv; the run without --point assembles it.
+    if opts.point.is_some() {
+        return Ok(points
+            .iter()
+            .filter_map(|p| read_row(&out.join("points").join(&p.point_id)))
+            .collect());
+    }
     // Assemble sweep.csv from every point of the config that has finished with its inputs.
     let all = cfg.resolve()?;
     let rows: Vec<SweepRow> = all
@@ -243,6 +251,13 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         }
         Ok(())
     })?;
+    // Unchanged rows: nothing is rewritten (the provenance stays that of the run that
+    // wrote this sweep.csv; downstream stages key on its bytes).
+    if std::fs::read(out.join("sweep.csv")).ok().as_deref() == Some(bytes.as_slice())
+        && out.join("provenance.json").exists()
+    {
+        return Ok(rows);
+    }
     atomic_write(&out.join("sweep.csv"), &bytes)?;
     let prov = serde_json::json!({
         "code_version": CODE_VERSION,

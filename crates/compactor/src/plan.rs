@@ -1,0 +1,141 @@
+//! `compactor plan`: the binder runs of a config with their size, time step and estimated
+//! cost (`table`), their names (`ids`, for `xargs -P`), or a Slurm job-array script
+//! (`slurm`, one task per binder and a final `compactor summary`).
+use crate::config::load_file;
+use anyhow::Result;
+use std::path::{Path, PathBuf};
+
+/// Filling is not predictable from the config (it ends when the mix has settled); the
+/// estimate takes one second of simulated time, the upper end of the runs measured so far
+/// (0.5-0.95 s, README).
+const FILL_ESTIMATE_S: f64 = 1.0;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanFormat {
+    /// Binders, particles, time step and estimated cost.
+    Table,
+    /// One binder name per line (for scripts: `xargs -P`).
+    Ids,
+    /// A Slurm job-array submission script.
+    Slurm,
+}
+
+/// What `compactor plan` was asked for.
+#[derive(Debug, Clone)]
+pub struct PlanOptions {
+    pub preset: Option<String>,
+    pub closure: Option<PathBuf>,
+    pub format: PlanFormat,
+    /// Output folder of the runs (for `slurm`).
+    pub out: PathBuf,
+    pub cpus: u32,
+    /// Where the Slurm script goes (default: standard output).
+    pub script: Option<PathBuf>,
+}
+
+/// One binder's planned run.
+#[derive(Debug, Clone)]
+pub struct PlannedRun {
+    pub binder: String,
+    pub eta_fl_pa_s: f64,
+    pub particles: usize,
+    pub dt_s: f64,
+    pub steps: f64,
+}
+
+/// Build each binder's mould scene (the time step is the one the run will use) and
+/// estimate its steps: filling, the pressure ramp and the gyrations.
+pub fn planned_runs(
+    config: &Path,
+    preset: Option<&str>,
+    closure: Option<&Path>,
+) -> Result<Vec<PlannedRun>> {
+    let c = load_file(config, preset, closure)?;
+    let cfg = &c.coarse;
+    let closure_abs = std::fs::canonicalize(&c.closure_path)?;
+    let mix = cfg.mix.summary()?;
+    let regime = cfg.regime(mix.coarse_mean_diameter_m)?;
+    let period = 2.0 * std::f64::consts::PI / regime.gyration_rate_rad_s;
+    let mut out = Vec::new();
+    for b in &c.binders {
+        let (scene, _) = crate::mould::scene_text(cfg, &mix, b, &regime, &closure_abs)?;
+        let (sim, _) = dem::scene::Scene::from_toml(&scene, &b.name)?.build()?;
+        let t = FILL_ESTIMATE_S + (cfg.ramp_gyrations + cfg.gyrations as f64) * period;
+        out.push(PlannedRun {
+            binder: b.name.clone(),
+            eta_fl_pa_s: b.eta_fl_pa_s,
+            particles: sim.particles.len(),
+            dt_s: sim.dt,
+            steps: (t / sim.dt).ceil(),
+        });
+    }
+    Ok(out)
+}
+
+/// `--config C [--preset P] [--closure F] --out O`, quoted for bash.
+fn stage_args(config: &Path, o: &PlanOptions) -> String {
+    let path = |p: &Path| Some(p.display().to_string());
+    dem::slurm::flags(&[
+        ("--config", path(config)),
+        ("--preset", o.preset.clone()),
+        ("--closure", o.closure.as_deref().and_then(path)),
+        ("--out", path(&o.out)),
+    ])
+}
+
+pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
+    let runs = planned_runs(config, o.preset.as_deref(), o.closure.as_deref())?;
+    match o.format {
+        PlanFormat::Table => {
+            println!(
+                "{:<12} {:>12} {:>10} {:>12} {:>12} {:>18}",
+                "binder", "eta_fl_pa_s", "particles", "dt_s", "est_steps", "est_particle_steps"
+            );
+            for r in &runs {
+                println!(
+                    "{:<12} {:>12.4e} {:>10} {:>12.3e} {:>12.3e} {:>18.3e}",
+                    r.binder,
+                    r.eta_fl_pa_s,
+                    r.particles,
+                    r.dt_s,
+                    r.steps,
+                    r.steps * r.particles as f64
+                );
+            }
+            println!(
+                "(filling taken as {FILL_ESTIMATE_S} s of simulated time, then the ramp and the gyrations)"
+            );
+        }
+        PlanFormat::Ids => {
+            for r in &runs {
+                println!("{}", r.binder);
+            }
+        }
+        PlanFormat::Slurm => {
+            let worst = runs
+                .iter()
+                .map(|r| r.steps * r.particles as f64)
+                .fold(0.0, f64::max);
+            let args = stage_args(config, o);
+            let name = format!("compactor-{}", o.preset.as_deref().unwrap_or("default"));
+            let job = dem::slurm::JobArray {
+                name,
+                workdir: std::env::current_dir()?.display().to_string(),
+                tasks: runs.iter().map(|r| r.binder.clone()).collect(),
+                task_command: format!(
+                    "./target/release/compactor --threads $CPUS run {args} --binder $TASK"
+                ),
+                final_commands: vec![
+                    format!("./target/release/compactor summary {args}"),
+                    "# then the report, e.g. `make report` with the same CONFIG/PRESET/RESULTS"
+                        .into(),
+                ],
+                cpus_per_task: o.cpus,
+                time_limit_s: dem::slurm::time_limit_s(worst, o.cpus),
+                log_dir: o.out.join("slurm").display().to_string(),
+            };
+            dem::slurm::emit(&job, o.script.as_deref())?;
+        }
+    }
+    Ok(())
+}

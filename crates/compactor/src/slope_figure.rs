@@ -1,0 +1,92 @@
+//! `DIR/slope_vs_viscosity.png`: the compaction slope (%Gmm per decade of N, with its
+//! standard error as a bar) against the binder's eta_fl, one point per binder, from
+//! `summary.csv`. Redrawn only when the summary or the code changed (provenance beside it).
+use anyhow::Result;
+use dem::output::{atomic_write, sha256_bytes};
+use figures::PALETTE;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// One binder's slope: name, eta_fl (Pa s), slope, its standard error.
+pub type SlopePoint = (String, f64, f64, f64);
+
+pub fn write_slopes(out: &Path, points: &[SlopePoint], summary_sha256: &str) -> Result<()> {
+    if points.is_empty() {
+        return Ok(());
+    }
+    let inputs = serde_json::json!({
+        "code_version": crate::CODE_VERSION,
+        "summary_csv_sha256": summary_sha256,
+    });
+    let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
+    let png = out.join("slope_vs_viscosity.png");
+    let prov_path = out.join("slope_vs_viscosity.provenance.json");
+    if crate::outputs::unchanged(&prov_path, &input_sha256, &png) {
+        return Ok(());
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (_, x, y, se) in points {
+        let se = if se.is_finite() { *se } else { 0.0 };
+        x0 = x0.min(*x);
+        x1 = x1.max(*x);
+        y0 = y0.min(y - se);
+        y1 = y1.max(y + se);
+    }
+    let (px, py) = (0.1 * (x1 - x0).max(0.01), 0.1 * (y1 - y0).max(0.1));
+    let footer = format!(
+        "{} · summary.csv sha256 {}",
+        crate::CODE_VERSION,
+        &summary_sha256[..12]
+    );
+    figures::write_png(&png, &footer, |area| {
+        let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                "Compaction slope against binder viscosity",
+                ("sans-serif", 22),
+            )
+            .margin(12)
+            .x_label_area_size(48)
+            .y_label_area_size(72)
+            .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .light_line_style(WHITE)
+            .x_desc("binder eta_fl (Pa s)")
+            .y_desc("slope (%Gmm per decade of N)")
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(e)?;
+        for (k, (name, x, y, se)) in points.iter().enumerate() {
+            let c = PALETTE[k % PALETTE.len()];
+            let se = if se.is_finite() { *se } else { 0.0 };
+            chart
+                .draw_series(std::iter::once(ErrorBar::new_vertical(
+                    *x,
+                    y - se,
+                    *y,
+                    y + se,
+                    c.filled(),
+                    8,
+                )))
+                .map_err(e)?;
+            chart
+                .draw_series(std::iter::once(Circle::new((*x, *y), 5, c.filled())))
+                .map_err(e)?
+                .label(name.clone())
+                .legend(move |(x, y)| Circle::new((x + 10, y), 5, c.filled()));
+        }
+        figures::draw_legend(&mut chart)
+    })
+    .map_err(|m| anyhow::anyhow!("writing {}: {m}", png.display()))?;
+    let prov = serde_json::json!({
+        "code_version": crate::CODE_VERSION,
+        "input_sha256": input_sha256,
+        "summary_csv_sha256": summary_sha256,
+        "png_sha256": dem::output::sha256_file(&png)?,
+    });
+    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    Ok(())
+}

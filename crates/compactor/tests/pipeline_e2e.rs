@@ -1,0 +1,238 @@
+//! `make pipeline` end to end on the `tiny` preset (issue 7, "Tests"): sweep -> fit ->
+//! compactor per binder -> report through the Makefile, then the incremental rules (a second
+//! run rewrites nothing; editing one binder's viscosity reruns only that binder's compactor
+//! run, the summary and the report; adding a binder runs only it; editing one sweep point
+//! reruns that point, the fit and every binder), then `make audit`: it passes, and fails
+//! after a one-byte edit of the sweep CSV.
+//!
+//! Uses the workspace's release binaries next to this test's `compactor` (built by `cargo
+//! test --release --workspace`, which `make test` runs), `make` and `python3`.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::SystemTime;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn bin_dir() -> PathBuf {
+    let dir = Path::new(env!("CARGO_BIN_EXE_compactor"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    for b in ["shear-cell", "closure-fit"] {
+        assert!(
+            dir.join(b).exists(),
+            "{} is missing: build the whole workspace (cargo test --release --workspace)",
+            dir.join(b).display()
+        );
+    }
+    dir
+}
+
+fn make(target: &str, config: &Path, results: &Path) -> std::process::Output {
+    let out = Command::new("make")
+        .current_dir(repo())
+        .args([
+            "--no-print-directory",
+            target,
+            &format!("CONFIG={}", config.display()),
+            "PRESET=tiny",
+            &format!("RESULTS={}", results.display()),
+            &format!("BIN={}", bin_dir().display()),
+            "BUILD=",
+            "JOBS=2",
+        ])
+        .output()
+        .expect("make runs");
+    out
+}
+
+fn make_ok(target: &str, config: &Path, results: &Path) -> String {
+    let out = make(target, config, results);
+    let text = format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "make {target} failed:\n{text}");
+    text
+}
+
+/// Every file under `dir`: (modification time, bytes).
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (SystemTime, Vec<u8>)> {
+    let mut m = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let t = std::fs::metadata(&p).unwrap().modified().unwrap();
+                let rel = p.strip_prefix(dir).unwrap().to_path_buf();
+                m.insert(rel, (t, std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    m
+}
+
+/// Files added, removed or rewritten (new bytes or a new modification time).
+fn changed(
+    a: &BTreeMap<PathBuf, (SystemTime, Vec<u8>)>,
+    b: &BTreeMap<PathBuf, (SystemTime, Vec<u8>)>,
+) -> Vec<String> {
+    let mut keys: Vec<&PathBuf> = a.keys().chain(b.keys()).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .filter(|k| a.get(*k) != b.get(*k))
+        .map(|k| k.display().to_string())
+        .collect()
+}
+
+/// Every file in `diff` starts with one of `allowed` (the outputs `what` may rewrite).
+fn only_under(diff: &[String], allowed: &[&str], what: &str) {
+    for d in diff {
+        assert!(
+            allowed.iter().any(|a| d.starts_with(a)),
+            "{d} was rewritten by {what} (all: {diff:?})"
+        );
+    }
+}
+
+/// A binder's own outputs plus what summarises every binder.
+fn binder_outputs(name: &str) -> Vec<String> {
+    let mut v = vec![format!("compaction/tiny/{name}")];
+    for f in ["summary", "compaction_curves", "slope_vs_viscosity"] {
+        v.push(format!("compaction/tiny/{f}"));
+    }
+    v.push("REPORT-tiny.md".into());
+    v
+}
+
+#[test]
+fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let config = tmp.path().join("pipeline.toml");
+    let text = include_str!("data/tiny_pipeline.toml");
+    std::fs::write(&config, text).unwrap();
+    let results = tmp.path().join("results");
+
+    // 1. The whole chain.
+    make_ok("pipeline", &config, &results);
+    for f in [
+        "fine/tiny/sweep.csv",
+        "fit/tiny/closure.toml",
+        "fit/tiny/plots/fig5_mu_eff_vs_k.png",
+        "compaction/tiny/low.csv",
+        "compaction/tiny/high.csv",
+        "compaction/tiny/summary.csv",
+        "compaction/tiny/compaction_curves.png",
+        "compaction/tiny/slope_vs_viscosity.png",
+        "REPORT-tiny.md",
+    ] {
+        assert!(results.join(f).exists(), "{f} missing after make pipeline");
+    }
+    let report = std::fs::read_to_string(results.join("REPORT-tiny.md")).unwrap();
+    assert!(report.contains("| mu_1 |") && report.contains("![Fig. 7 analogue"));
+    assert!(
+        !report.contains("**NO**"),
+        "a broken link in the report:\n{report}"
+    );
+    // The compaction curves name the closure the fit wrote.
+    let closure_text = std::fs::read_to_string(results.join("fit/tiny/closure.toml")).unwrap();
+    let prov =
+        std::fs::read_to_string(results.join("compaction/tiny/low.provenance.json")).unwrap();
+    let content = closure_text
+        .lines()
+        .find_map(|l| l.strip_prefix("content_sha256 = \""))
+        .unwrap()
+        .trim_end_matches('"');
+    assert!(
+        prov.contains(content),
+        "low.provenance.json does not name the fitted closure"
+    );
+
+    // 2. Nothing changed: nothing is rewritten.
+    let before = snapshot(&results);
+    make_ok("pipeline", &config, &results);
+    let after = snapshot(&results);
+    assert_eq!(changed(&before, &after), Vec::<String>::new());
+
+    // 3. One binder's viscosity: only that binder's run, the summary, figures and report.
+    std::fs::write(
+        &config,
+        text.replace("eta_fl_pa_s = 0.33", "eta_fl_pa_s = 0.35"),
+    )
+    .unwrap();
+    make_ok("pipeline", &config, &results);
+    let edited = snapshot(&results);
+    let diff = changed(&after, &edited);
+    for must in ["compaction/tiny/high.csv", "REPORT-tiny.md"] {
+        assert!(diff.iter().any(|d| d == must), "{must} not rerun: {diff:?}");
+    }
+    let allowed = binder_outputs("high");
+    let allowed: Vec<&str> = allowed.iter().map(String::as_str).collect();
+    only_under(&diff, &allowed, "a change of binder `high` only");
+
+    // 4. A new binder: only its run (and the summary, figures, report).
+    let three = text.replace("eta_fl_pa_s = 0.33", "eta_fl_pa_s = 0.35")
+        + "\n[[binder]]\nname = \"third\"\neta_fl_pa_s = 0.29\n";
+    std::fs::write(&config, &three).unwrap();
+    make_ok("pipeline", &config, &results);
+    let added = snapshot(&results);
+    let diff = changed(&edited, &added);
+    assert!(
+        diff.iter().any(|d| d == "compaction/tiny/third.csv"),
+        "{diff:?}"
+    );
+    let allowed = binder_outputs("third");
+    let allowed: Vec<&str> = allowed.iter().map(String::as_str).collect();
+    only_under(&diff, &allowed, "adding binder `third`");
+
+    // 5. One sweep point's target: that point, then the fit, then every binder.
+    std::fs::write(
+        &config,
+        three.replace("inertial_number = 0.03\n", "inertial_number = 0.032\n"),
+    )
+    .unwrap();
+    make_ok("pipeline", &config, &results);
+    let refit = snapshot(&results);
+    let diff = changed(&added, &refit);
+    for must in [
+        "fine/tiny/points/t_km3/row.json",
+        "fine/tiny/sweep.csv",
+        "fit/tiny/closure.toml",
+        "compaction/tiny/low.csv",
+        "compaction/tiny/high.csv",
+        "compaction/tiny/third.csv",
+        "REPORT-tiny.md",
+    ] {
+        assert!(diff.iter().any(|d| d == must), "{must} not rerun: {diff:?}");
+    }
+    for other in ["t_dry", "t_km4", "t_km2"] {
+        assert!(
+            !diff
+                .iter()
+                .any(|d| d.starts_with(&format!("fine/tiny/points/{other}/"))),
+            "point {other} rerun by an edit of t_km3: {diff:?}"
+        );
+    }
+
+    // 6. The audit passes on the chain, and fails after a one-byte edit of the sweep.
+    make_ok("audit", &config, &results);
+    let sweep = results.join("fine/tiny/sweep.csv");
+    let mut bytes = std::fs::read(&sweep).unwrap();
+    let k = bytes.len() - 10;
+    bytes[k] = if bytes[k] == b'1' { b'2' } else { b'1' };
+    std::fs::write(&sweep, bytes).unwrap();
+    let out = make("audit", &config, &results);
+    assert!(
+        !out.status.success(),
+        "make audit passed after the sweep CSV was edited:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
