@@ -30,7 +30,7 @@ help: ## List the targets
 build: ## Release build of every binary
 	$(CARGO) build --release --workspace
 
-pipeline: $(BUILD) ## Config to report: sweep -> fit -> compactor per binder -> report (PRESET=quick, ~10 min)
+pipeline: $(BUILD) ## Config to report: sweep -> fit -> compactor per binder -> report (PRESET=quick, ~5 min built)
 	@t0=$$(date +%s); \
 	for stage in fine fit coarse report; do \
 	  s=$$(date +%s); \

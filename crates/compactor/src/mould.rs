@@ -17,35 +17,33 @@ pub struct MouldGeometry {
     pub radius_m: f64,
     /// Length of the mould cylinder (from the bottom plate up).
     pub length_m: f64,
-    pub insert_half_side_m: f64,
+    /// The loose spheres are inserted inside the tilted mould's cylinder of this radius
+    /// (a quarter of the largest sieve short of the wall), up to this height.
+    pub insert_radius_m: f64,
     pub insert_height_m: f64,
     pub count: usize,
     pub coarse_mass_kg: f64,
 }
 
+/// The loose column fills the tilted cylinder (`[[packing]] within_cylinder`): its height
+/// holds the coarse volume at [`PHI_LOOSE`] over the cross-section the sphere centres can
+/// reach, plus one largest sieve. (Model 2 inserted into a vertical square box inscribed
+/// in the circle, whose top had to clear the tilt: for the 150 mm mould no such box
+/// existed; it lost half the cross-section and made the fall twice as high.)
 pub fn geometry(cfg: &CoarseConfig, mix: &MixSummary) -> MouldGeometry {
     let rho = cfg.mix.aggregate_density_kg_m3;
     let coarse_mass = cfg.specimen_mass_kg * mix.coarse_mass_fraction;
     let count = mix.counts(coarse_mass, rho).iter().sum::<usize>().max(1);
     let r = 0.5 * cfg.mould_diameter_m;
     let dmax = cfg.mix.sieves_m[0];
-    // The inserted column must stay inside the tilted mould over its height.
-    let tan = cfg.gyration_angle_rad().tan();
-    let column = |half: f64| coarse_mass / rho / (PHI_LOOSE * 4.0 * half * half) + dmax;
-    let fit = |half: f64| (r - 0.5 * dmax - column(half) * tan) / 2f64.sqrt() - 0.5 * dmax;
-    let mut half = (r - dmax) / 2f64.sqrt();
-    for _ in 0..50 {
-        half = fit(half);
-    }
-    // No fixed point (the column too tall for the tilt): reported by `scene_text`.
-    if !(half >= 0.5 * dmax && (fit(half) - half).abs() <= 1e-6 * r) {
-        half = f64::NAN;
-    }
-    let height = column(half);
+    let insert_radius = r - 0.25 * dmax;
+    let reach = insert_radius - 0.5 * dmax;
+    let area = std::f64::consts::PI * reach * reach;
+    let height = coarse_mass / rho / (PHI_LOOSE * area) + dmax;
     MouldGeometry {
         radius_m: r,
         length_m: 1.2 * height + 2.0 * dmax,
-        insert_half_side_m: half,
+        insert_radius_m: insert_radius,
         insert_height_m: height,
         count,
         coarse_mass_kg: coarse_mass,
@@ -60,16 +58,6 @@ pub fn scene_text(
     closure_path: &Path,
 ) -> Result<(String, MouldGeometry)> {
     let g = geometry(cfg, mix);
-    if !g.insert_half_side_m.is_finite() {
-        anyhow::bail!(
-            "coarse.mould_diameter_m = {} m is too narrow to insert {} kg of loose mix (the \
-             inserted column must clear the tilted mould by half the largest sieve, {} m): \
-             widen the mould or lower coarse.specimen_mass_kg",
-            cfg.mould_diameter_m,
-            cfg.specimen_mass_kg,
-            0.5 * cfg.mix.sieves_m[0]
-        );
-    }
     let tilt = cfg.gyration_angle_rad();
     let dmax = cfg.mix.sieves_m[0];
     let classes = mix
@@ -159,8 +147,9 @@ orbit = {{ tilt_rad = {tilt:e}, rate_rad_s = 0.0, pivot_m = [0.0, 0.0, 0.0] }}
 
 [[packing]]
 count = {count}
-box_lo_m = [{blo:e}, {blo:e}, {bz0:e}]
-box_hi_m = [{bhi:e}, {bhi:e}, {bz1:e}]
+box_lo_m = [{bxlo:e}, {blo:e}, {bz0:e}]
+box_hi_m = [{bxhi:e}, {bhi:e}, {bz1:e}]
+within_cylinder = {{ point_m = [0.0, 0.0, 0.0], axis = [{ax:e}, 0.0, {az:e}], radius_m = {ri:e} }}
 diameter = {{ distribution = "classes", diameters_m = [{classes}], number_fraction = [{fractions}] }}
 material = "granite"
 "#,
@@ -186,10 +175,16 @@ material = "granite"
         tilt = tilt,
         top = top,
         count = g.count,
-        blo = -g.insert_half_side_m,
-        bhi = g.insert_half_side_m,
+        // The box bounds the tilted cylinder (tilt towards +x at phase 0) up to the height.
+        bxlo = -g.insert_radius_m,
+        bxhi = g.insert_radius_m + g.insert_height_m * tilt.tan(),
+        blo = -g.insert_radius_m,
+        bhi = g.insert_radius_m,
         bz0 = 0.0,
         bz1 = g.insert_height_m,
+        ax = tilt.sin(),
+        az = tilt.cos(),
+        ri = g.insert_radius_m,
     );
     Ok((text, g))
 }
@@ -218,37 +213,40 @@ binder_density_kg_m3 = 1030.0
 aggregate_density_kg_m3 = 2650.0
 coarse_min_m = 2.36e-3
 mastic_max_m = 0.3e-3
-[coarse.preset.narrow]
-mould_diameter_m = 0.025
 [[binder]]
 name = "b240"
 eta_fl_pa_s = 0.24
 "#;
 
-    /// The loose column fits the tilted mould: its corners clear the wall by half the
-    /// largest sieve at the column's top (the fixed point of `geometry`); a mould too narrow
-    /// for the mass has no such column and is refused, naming the fields.
+    /// The loose spheres are inserted inside the tilted mould (every centre within the
+    /// insert radius of the tilted axis less its own radius) with the specimen's count, and
+    /// the column holds them at the loose fraction: checked on the built scene.
     #[test]
-    fn insert_column_clears_the_tilted_mould_or_is_refused() {
+    fn loose_column_lies_inside_the_tilted_mould() {
         let (cfg, binders) = crate::config::load(CFG, None).unwrap();
         let mix = cfg.mix.summary().unwrap();
         let g = geometry(&cfg, &mix);
-        let (dmax, tan) = (cfg.mix.sieves_m[0], cfg.gyration_angle_rad().tan());
-        let corner = 2f64.sqrt() * (g.insert_half_side_m + 0.5 * dmax);
-        let clearance = g.radius_m - corner - g.insert_height_m * tan;
-        assert!(
-            (clearance - 0.5 * dmax).abs() < 1e-9,
-            "clearance {clearance}"
-        );
-        let (cfg, _) = crate::config::load(CFG, Some("narrow")).unwrap();
-        let mix = cfg.mix.summary().unwrap();
         let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
-        let e = scene_text(&cfg, &mix, &binders[0], &regime, Path::new("unused"))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("coarse.mould_diameter_m = 0.025") && e.contains("specimen_mass_kg"),
-            "{e}"
-        );
+        let closure =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
+        let (text, _) = scene_text(&cfg, &mix, &binders[0], &regime, &closure).unwrap();
+        let (sim, _) = dem::scene::Scene::from_toml(&text, "test")
+            .unwrap()
+            .build()
+            .unwrap();
+        let p = &sim.particles;
+        assert_eq!(p.len(), g.count);
+        let t = cfg.gyration_angle_rad();
+        let a = dem::Vec3::new(t.sin(), 0.0, t.cos());
+        for i in 0..p.len() {
+            let x = p.pos[i];
+            let off = (x - x.dot(&a) * a).norm();
+            assert!(
+                off + p.radius[i] <= g.insert_radius_m + 1e-12,
+                "sphere {i} outside"
+            );
+            assert!(g.insert_radius_m + 0.25 * cfg.mix.sieves_m[0] - g.radius_m < 1e-15);
+            assert!(x.z - p.radius[i] >= -1e-12 && x.z + p.radius[i] <= g.insert_height_m + 1e-12);
+        }
     }
 }

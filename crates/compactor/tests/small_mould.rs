@@ -91,7 +91,19 @@ fn small_mould_compacts_under_its_pressure() {
     }
     let h: Vec<f64> = rows.iter().map(|r| r[col("height_m")]).collect();
     eprintln!("heights {h:?}");
-    assert!(h[2] <= h[0], "the specimen grew: {h:?}");
+    // No dilation beyond elasticity: under the plate pressure held to 2 % (above), each
+    // contact overlap delta (mean overlap/d times d, Hertz: delta ~ F^(2/3)) moves by at
+    // most (2/3) 2 % of itself, so h/d stacked layers let the height rise by at most
+    // 0.013 x (overlap/d) x h. A specimen that dilates (grains riding up) rises far more.
+    let overlap = rows
+        .iter()
+        .map(|r| r[col("mean_overlap_fraction")])
+        .fold(0.0, f64::max);
+    let elastic = 0.013 * overlap * h[0];
+    assert!(
+        h[2] <= h[0] + elastic,
+        "the specimen grew: {h:?} (elastic bound {elastic:e} m)"
+    );
     let prov: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("b240.provenance.json")).unwrap())
             .unwrap();

@@ -123,12 +123,60 @@ pub fn uniform_moment(a: f64, b: f64, k: i32) -> f64 {
     }
 }
 
+/// A cylinder (any axis) that inserted spheres must lie inside entirely: the distance of a
+/// centre from the axis line is at most `radius_m` minus the sphere's radius. (The gyratory
+/// mould fills its tilted cylinder with it: a vertical box loses the corners and, tilted,
+/// the top of the column.)
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CylinderRegion {
+    /// A point of the axis.
+    pub point_m: [f64; 3],
+    /// Axis direction (normalised here).
+    pub axis: [f64; 3],
+    pub radius_m: f64,
+}
+
+impl CylinderRegion {
+    /// Whether a sphere at `x` of radius `r` lies inside.
+    pub fn holds(&self, x: &Vec3, r: f64) -> bool {
+        let a = Vec3::from(self.axis).normalize();
+        let d = x - Vec3::from(self.point_m);
+        (d - d.dot(&a) * a).norm() <= self.radius_m - r
+    }
+}
+
 /// Place `count` spheres (centres and radii) without overlap inside the box (lo, hi) (a sphere
 /// stays inside on open axes; on the domain's periodic axes it may straddle the boundary).
 pub fn random_packing(
     count: usize,
     dist: &SizeDistribution,
     (lo, hi): (Vec3, Vec3),
+    domain: &Domain,
+    seed: u64,
+    max_attempts: u64,
+    field: &str,
+) -> Result<Vec<(Vec3, f64)>> {
+    random_packing_in(
+        count,
+        dist,
+        (lo, hi),
+        None,
+        domain,
+        seed,
+        max_attempts,
+        field,
+    )
+}
+
+/// [`random_packing`], with every sphere also inside `region` when given (candidates
+/// outside it count as attempts).
+#[allow(clippy::too_many_arguments)]
+pub fn random_packing_in(
+    count: usize,
+    dist: &SizeDistribution,
+    (lo, hi): (Vec3, Vec3),
+    region: Option<&CylinderRegion>,
     domain: &Domain,
     seed: u64,
     max_attempts: u64,
@@ -192,6 +240,9 @@ pub fn random_packing(
                 }
                 x[a] = l + (h - l) * rng.random::<f64>();
             }
+            if region.is_some_and(|c| !c.holds(&x, r)) {
+                continue;
+            }
             let k = key(&x);
             let mut ok = true;
             'search: for dz in -1..=1 {
@@ -219,4 +270,43 @@ pub fn random_packing(
         }
     }
     Ok(placed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Spheres packed into a tilted cylinder lie inside it entirely and do not overlap.
+    #[test]
+    fn packing_within_a_tilted_cylinder_stays_inside() {
+        let domain = Domain {
+            lo: Vec3::new(-0.05, -0.05, -0.01),
+            hi: Vec3::new(0.05, 0.05, 0.2),
+            periodic: [false; 3],
+        };
+        let t = 0.1f64;
+        let c = CylinderRegion {
+            point_m: [0.0; 3],
+            axis: [t.sin(), 0.0, t.cos()],
+            radius_m: 0.02,
+        };
+        let dist = SizeDistribution::Uniform {
+            min_m: 2e-3,
+            max_m: 4e-3,
+        };
+        let box_ = (Vec3::new(-0.02, -0.02, 0.0), Vec3::new(0.04, 0.02, 0.1));
+        let p = random_packing_in(300, &dist, box_, Some(&c), &domain, 7, 10_000_000, "t").unwrap();
+        assert_eq!(p.len(), 300);
+        let a = Vec3::from(c.axis).normalize();
+        for (k, (x, r)) in p.iter().enumerate() {
+            let off = (x - x.dot(&a) * a).norm();
+            assert!(off + r <= 0.02 + 1e-15, "sphere {k} pokes out: {off} + {r}");
+            for (y, s) in &p[..k] {
+                assert!((x - y).norm() >= r + s, "overlap");
+            }
+        }
+        // Without the region the same box puts spheres outside the cylinder.
+        let q = random_packing(300, &dist, box_, &domain, 7, 10_000_000, "t").unwrap();
+        assert!(q.iter().any(|(x, r)| !c.holds(x, *r)));
+    }
 }

@@ -7,7 +7,7 @@ use crate::domain::Domain;
 use crate::error::{DemError, Result};
 use crate::lubrication::{ClosureViscosity, ConstantViscosity, LubricationLaw, Viscosity};
 use crate::material::{DampingModel, Material};
-use crate::packing::{random_packing, SizeDistribution};
+use crate::packing::{random_packing_in, SizeDistribution};
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
 use crate::timestep::{limits, lubrication_step, TimeStepLimits};
@@ -257,6 +257,8 @@ pub struct PackingSpec {
     pub group: Option<String>,
     #[serde(default = "default_attempts")]
     pub max_attempts: u64,
+    /// Also keep every sphere inside this cylinder (e.g. a tilted mould).
+    pub within_cylinder: Option<crate::packing::CylinderRegion>,
 }
 
 fn default_attempts() -> u64 {
@@ -567,10 +569,20 @@ impl Scene {
                 .seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add(k as u64);
-            let spheres = random_packing(
+            if let Some(c) = &pk.within_cylinder {
+                let a = Vec3::from(c.axis);
+                if !(c.radius_m > 0.0 && c.radius_m.is_finite() && a.norm() > 0.0) {
+                    return Err(DemError::invalid(
+                        format!("{field}.within_cylinder"),
+                        "needs radius_m > 0 and a non-zero axis".to_string(),
+                    ));
+                }
+            }
+            let spheres = random_packing_in(
                 pk.count,
                 &pk.diameter,
                 (lo, hi),
+                pk.within_cylinder.as_ref(),
                 &domain,
                 seed,
                 pk.max_attempts,
