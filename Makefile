@@ -1,8 +1,7 @@
 # Two-scale asphalt compaction: build, test and benchmark targets. `make help` lists them.
 CARGO ?= cargo
-RESULTS := results
 
-.PHONY: help pipeline fine fit coarse report audit clean-pipeline test lint bench validate validate-coarse examples build clean
+.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test lint bench validate validate-coarse examples build clean
 
 # The pipeline's knobs (make VAR=value): the config, its preset (quick: minutes; paper: the
 # full sweep and the 150 mm mould, hours), where results go, the binaries, how many
@@ -31,6 +30,14 @@ build: ## Release build of every binary
 	$(CARGO) build --release --workspace
 
 pipeline: $(BUILD) ## Config to report: sweep -> fit -> compactor per binder -> report (PRESET=quick, ~5 min built)
+	@# One pipeline per results folder: a second one started meanwhile is refused (flock,
+	@# exit 75) instead of writing the same files.
+	@mkdir -p $(RESULTS)
+	@flock -n -E 75 $(RESULTS)/.pipeline.lock $(MAKE) --no-print-directory pipeline-stages; rc=$$?; \
+	if [ $$rc = 75 ]; then echo "make pipeline: refused, another pipeline is running on $(RESULTS) (it holds $(RESULTS)/.pipeline.lock)" >&2; fi; \
+	exit $$rc
+
+pipeline-stages:
 	@t0=$$(date +%s); \
 	for stage in fine fit coarse report; do \
 	  s=$$(date +%s); \

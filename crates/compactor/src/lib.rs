@@ -17,4 +17,4 @@ pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 
 /// Version of what a binder's run computes; part of its input hash (bump it with any change
 /// of the numbers, as shear-cell's `MODEL_VERSION`).
-pub const MODEL_VERSION: u32 = 3;
+pub const MODEL_VERSION: u32 = 4;

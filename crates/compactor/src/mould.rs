@@ -50,6 +50,12 @@ pub fn geometry(cfg: &CoarseConfig, mix: &MixSummary) -> MouldGeometry {
     }
 }
 
+/// The fastest expected impact: a free fall from the top of the loose column (at least
+/// 0.1 m/s); the time-step limits are evaluated at it.
+pub fn impact_speed(g: &MouldGeometry) -> f64 {
+    (2.0 * 9.81 * g.insert_height_m).sqrt().max(0.1)
+}
+
 pub fn scene_text(
     cfg: &CoarseConfig,
     mix: &MixSummary,
@@ -87,7 +93,7 @@ pub fn scene_text(
         ),
         cfg.seed,
         cfg.dt_safety,
-        (2.0 * 9.81 * g.insert_height_m).sqrt().max(0.1),
+        impact_speed(&g),
     );
     let text = format!(
         r#"{preamble}

@@ -256,6 +256,21 @@ pub fn run_binder(
             normal: Vec3::new(0.0, 0.0, -1.0),
         };
         pr.z_top = Some(z_top);
+        // The explicit lubrication limit was evaluated on the loose column; the settled
+        // specimen (and the top plate) put more lubricated neighbours on each sphere, so
+        // it is evaluated again here and the time step lowered if it must be (the run's
+        // dt is recorded; measured: without this a 70-sphere mould diverged in the ramp).
+        let settled_limit =
+            dem::timestep::lubrication_step(&sim, crate::mould::impact_speed(&geom));
+        if settled_limit < sim.dt {
+            if ctl.verbose {
+                eprintln!(
+                    "  {} time step lowered from {:.3e} s to {settled_limit:.3e} s (lubrication limit of the settled specimen)",
+                    binder.name, sim.dt
+                );
+            }
+            sim.dt = settled_limit;
+        }
         snapshot(&sim, 0, &mut pr.series)?;
         save(ctl, &sim, &mut pr, wall(&start))?;
     }

@@ -3,10 +3,11 @@
 //! run rewrites nothing; editing one binder's viscosity reruns only that binder's compactor
 //! run, the summary and the report; adding a binder runs only it; editing one sweep point
 //! reruns that point, the fit and every binder), then `make audit`: it passes, and fails
-//! after a one-byte edit of the sweep CSV.
+//! after a one-byte edit of the sweep CSV. A second pipeline started on the same results
+//! folder while one runs is refused by the lock and changes nothing.
 //!
 //! Uses the workspace's release binaries next to this test's `compactor` (built by `cargo
-//! test --release --workspace`, which `make test` runs), `make` and `python3`.
+//! test --release --workspace`, which `make test` runs), `make`, `flock` and `python3`.
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -31,22 +32,25 @@ fn bin_dir() -> PathBuf {
     dir
 }
 
+fn make_args(target: &str, config: &Path, results: &Path) -> Vec<String> {
+    vec![
+        "--no-print-directory".into(),
+        target.into(),
+        format!("CONFIG={}", config.display()),
+        "PRESET=tiny".into(),
+        format!("RESULTS={}", results.display()),
+        format!("BIN={}", bin_dir().display()),
+        "BUILD=".into(),
+        "JOBS=2".into(),
+    ]
+}
+
 fn make(target: &str, config: &Path, results: &Path) -> std::process::Output {
-    let out = Command::new("make")
+    Command::new("make")
         .current_dir(repo())
-        .args([
-            "--no-print-directory",
-            target,
-            &format!("CONFIG={}", config.display()),
-            "PRESET=tiny",
-            &format!("RESULTS={}", results.display()),
-            &format!("BIN={}", bin_dir().display()),
-            "BUILD=",
-            "JOBS=2",
-        ])
+        .args(make_args(target, config, results))
         .output()
-        .expect("make runs");
-    out
+        .expect("make runs")
 }
 
 fn make_ok(target: &str, config: &Path, results: &Path) -> String {
@@ -161,6 +165,35 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
     make_ok("pipeline", &config, &results);
     let after = snapshot(&results);
     assert_eq!(changed(&before, &after), Vec::<String>::new());
+
+    // A second pipeline on the same results folder while one runs is refused (the lock),
+    // and the first finishes unharmed.
+    let lock = results.join(".pipeline.lock");
+    let mut first = Command::new("make")
+        .current_dir(repo())
+        .args(make_args("pipeline", &config, &results))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let held = (0..500).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+        let probe = Command::new("flock")
+            .arg("-n")
+            .arg(&lock)
+            .arg("true")
+            .status();
+        probe.is_ok_and(|s| !s.success())
+    });
+    assert!(held, "the first pipeline never held {}", lock.display());
+    let second = make("pipeline", &config, &results);
+    assert!(first.wait().unwrap().success(), "the first pipeline failed");
+    assert!(
+        !second.status.success(),
+        "a concurrent pipeline was not refused"
+    );
+    assert!(String::from_utf8_lossy(&second.stderr).contains("refused, another pipeline"));
+    assert_eq!(changed(&after, &snapshot(&results)), Vec::<String>::new());
 
     // 3. One binder's viscosity: only that binder's run, the summary, figures and report.
     std::fs::write(
