@@ -19,6 +19,7 @@ audit`, which re-hashes the sweep data and refits the closure.)
 """
 import argparse
 import csv
+import functools
 import hashlib
 import json
 import os
@@ -31,7 +32,10 @@ PAPER = os.path.join(REPO, "reference", "paper-table2.toml")
 PARAMS = ["mu_1", "mu_2", "k_0", "phi_m", "b", "n", "a_prefactor", "a"]
 
 
+@functools.lru_cache(maxsize=None)
 def sha256(path):
+    """SHA-256 of a file, read once per run (the report, its input hash and the chain
+    checks all ask for the same files)."""
     with open(path, "rb") as f:
         return hashlib.sha256(f.read()).hexdigest()
 
@@ -52,7 +56,6 @@ class Stage:
     def __init__(self, args):
         self.config = args.config
         self.preset = args.preset
-        self.results = args.results
         self.out = args.out
         self.fine = os.path.join(args.results, "fine", args.preset)
         self.fit = os.path.join(args.results, "fit", args.preset)
@@ -124,8 +127,7 @@ def chain_checks(st):
     found = False
     for rel, h in recorded.items():
         p = os.path.normpath(os.path.join(cdir, rel))
-        if os.path.samefile(p, st.sweep_csv) if os.path.exists(p) else False:
-            found = True
+        found = found or (os.path.exists(p) and os.path.samefile(p, st.sweep_csv))
         checks.append((f"closure data {rel}: recorded {h[:12]} = file", os.path.exists(p) and sha256(p) == h))
     checks.append(("closure was fitted to this preset's sweep.csv", found))
     closure_file_sha = sha256(st.closure)
@@ -334,10 +336,11 @@ def main():
         write_atomic(a.out, report_text(st, ihash))
         print(f"report: wrote {a.out}")
         return 0
-    failures = [d for d, ok in chain_checks(st) if not ok]
+    checks = chain_checks(st)
+    failures = [d for d, ok in checks if not ok]
     if recorded_hash(a.out) != ihash:
         failures.append(f"{a.out} is not the report of the current outputs (its recorded input sha256 differs: rerun `make report`)")
-    for d, ok in chain_checks(st):
+    for d, ok in checks:
         print(f"{'ok' if ok else 'BROKEN'}: {d}")
     if failures:
         print(f"audit failed: {len(failures)} broken link(s)", file=sys.stderr)

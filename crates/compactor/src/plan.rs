@@ -84,6 +84,13 @@ fn stage_args(config: &Path, o: &PlanOptions) -> String {
 }
 
 pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
+    // The names need no scene: `make coarse` asks for them before every run.
+    if o.format == PlanFormat::Ids {
+        for b in load_file(config, o.preset.as_deref(), o.closure.as_deref())?.binders {
+            println!("{}", b.name);
+        }
+        return Ok(());
+    }
     let runs = planned_runs(config, o.preset.as_deref(), o.closure.as_deref())?;
     match o.format {
         PlanFormat::Table => {
@@ -106,11 +113,7 @@ pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
                 "(filling taken as {FILL_ESTIMATE_S} s of simulated time, then the ramp and the gyrations)"
             );
         }
-        PlanFormat::Ids => {
-            for r in &runs {
-                println!("{}", r.binder);
-            }
-        }
+        PlanFormat::Ids => unreachable!("answered above"),
         PlanFormat::Slurm => {
             let worst = runs
                 .iter()

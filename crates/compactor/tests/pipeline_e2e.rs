@@ -65,7 +65,7 @@ fn make_ok(target: &str, config: &Path, results: &Path) -> String {
 }
 
 /// Every file under `dir`: (modification time, bytes).
-fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (SystemTime, Vec<u8>)> {
+fn snapshot(dir: &Path) -> Snapshot {
     let mut m = BTreeMap::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -84,10 +84,7 @@ fn snapshot(dir: &Path) -> BTreeMap<PathBuf, (SystemTime, Vec<u8>)> {
 }
 
 /// Files added, removed or rewritten (new bytes or a new modification time).
-fn changed(
-    a: &BTreeMap<PathBuf, (SystemTime, Vec<u8>)>,
-    b: &BTreeMap<PathBuf, (SystemTime, Vec<u8>)>,
-) -> Vec<String> {
+fn changed(a: &Snapshot, b: &Snapshot) -> Vec<String> {
     let mut keys: Vec<&PathBuf> = a.keys().chain(b.keys()).collect();
     keys.sort();
     keys.dedup();
@@ -97,8 +94,25 @@ fn changed(
         .collect()
 }
 
+type Snapshot = BTreeMap<PathBuf, (SystemTime, Vec<u8>)>;
+
+/// Write `text` as the config, run `make pipeline`, and return the new snapshot with the
+/// files changed since `before`.
+fn rerun_with(
+    text: &str,
+    config: &Path,
+    results: &Path,
+    before: &Snapshot,
+) -> (Snapshot, Vec<String>) {
+    std::fs::write(config, text).unwrap();
+    make_ok("pipeline", config, results);
+    let now = snapshot(results);
+    let diff = changed(before, &now);
+    (now, diff)
+}
+
 /// Every file in `diff` starts with one of `allowed` (the outputs `what` may rewrite).
-fn only_under(diff: &[String], allowed: &[&str], what: &str) {
+fn only_under(diff: &[String], allowed: &[String], what: &str) {
     for d in diff {
         assert!(
             allowed.iter().any(|a| d.starts_with(a)),
@@ -196,45 +210,29 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
     assert_eq!(changed(&after, &snapshot(&results)), Vec::<String>::new());
 
     // 3. One binder's viscosity: only that binder's run, the summary, figures and report.
-    std::fs::write(
-        &config,
-        text.replace("eta_fl_pa_s = 0.33", "eta_fl_pa_s = 0.35"),
-    )
-    .unwrap();
-    make_ok("pipeline", &config, &results);
-    let edited = snapshot(&results);
-    let diff = changed(&after, &edited);
+    let high = text.replace("eta_fl_pa_s = 0.33", "eta_fl_pa_s = 0.35");
+    let (edited, diff) = rerun_with(&high, &config, &results, &after);
     for must in ["compaction/tiny/high.csv", "REPORT-tiny.md"] {
         assert!(diff.iter().any(|d| d == must), "{must} not rerun: {diff:?}");
     }
-    let allowed = binder_outputs("high");
-    let allowed: Vec<&str> = allowed.iter().map(String::as_str).collect();
-    only_under(&diff, &allowed, "a change of binder `high` only");
+    only_under(
+        &diff,
+        &binder_outputs("high"),
+        "a change of binder `high` only",
+    );
 
     // 4. A new binder: only its run (and the summary, figures, report).
-    let three = text.replace("eta_fl_pa_s = 0.33", "eta_fl_pa_s = 0.35")
-        + "\n[[binder]]\nname = \"third\"\neta_fl_pa_s = 0.29\n";
-    std::fs::write(&config, &three).unwrap();
-    make_ok("pipeline", &config, &results);
-    let added = snapshot(&results);
-    let diff = changed(&edited, &added);
+    let three = high + "\n[[binder]]\nname = \"third\"\neta_fl_pa_s = 0.29\n";
+    let (added, diff) = rerun_with(&three, &config, &results, &edited);
     assert!(
         diff.iter().any(|d| d == "compaction/tiny/third.csv"),
         "{diff:?}"
     );
-    let allowed = binder_outputs("third");
-    let allowed: Vec<&str> = allowed.iter().map(String::as_str).collect();
-    only_under(&diff, &allowed, "adding binder `third`");
+    only_under(&diff, &binder_outputs("third"), "adding binder `third`");
 
     // 5. One sweep point's target: that point, then the fit, then every binder.
-    std::fs::write(
-        &config,
-        three.replace("inertial_number = 0.03\n", "inertial_number = 0.032\n"),
-    )
-    .unwrap();
-    make_ok("pipeline", &config, &results);
-    let refit = snapshot(&results);
-    let diff = changed(&added, &refit);
+    let moved = three.replace("inertial_number = 0.03\n", "inertial_number = 0.032\n");
+    let (_, diff) = rerun_with(&moved, &config, &results, &added);
     for must in [
         "fine/tiny/points/t_km3/row.json",
         "fine/tiny/sweep.csv",

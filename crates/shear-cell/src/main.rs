@@ -121,6 +121,13 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
         } => {
             let text = std::fs::read_to_string(&config)?;
             let cfg = shear_cell::config::load(&text, preset.as_deref())?;
+            // The ids need no scene: `make fine` asks for them before every run.
+            if let PlanFormat::Ids = format {
+                for p in cfg.resolve()? {
+                    println!("{}", p.point_id);
+                }
+                return Ok(());
+            }
             let mut rows = Vec::new();
             for p in cfg.resolve()? {
                 // The time step is the one the run will use: build the point's scene.
@@ -165,11 +172,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                         cfg.measure_strain
                     );
                 }
-                PlanFormat::Ids => {
-                    for r in &rows {
-                        println!("{}", r.0.point_id);
-                    }
-                }
+                PlanFormat::Ids => unreachable!("answered above"),
                 PlanFormat::Slurm => {
                     let out = out.unwrap_or_else(|| PathBuf::from("results/fine").join(&cfg.name));
                     let worst = rows.iter().map(|r| r.3).fold(0.0, f64::max);
