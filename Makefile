@@ -103,8 +103,8 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~80 min) into results/validation/coarse_sensitivity/
 	scripts/validate_coarse.sh
 
-bench: build ## dem vs LIGGGHTS side by side on shared/bench (writes results/bench/)
-	scripts/bench_vs_liggghts.sh 3 2000
+bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~10 min; writes results/bench/)
+	python3 scripts/bench.py --repeats 3
 
 clean: ## Remove build products (results/ are kept)
 	$(CARGO) clean

@@ -82,17 +82,22 @@ pub fn read_packed(path: &Path) -> Result<PackedBed> {
 /// Build the benchmark simulation: the bed tiled `nx` x `ny` times, granite with e = 0.5,
 /// mu = 0.1, flat wall at z = 0, gravity -9.81 z, skin 0.1 mm, dt = 0.2 x Rayleigh step of
 /// R = 0.5 mm (exactly the deck's formula), `damping` as chosen (LIGGGHTS' map for peer runs),
-/// optionally lubricated by a fluid of viscosity `lubrication_pa_s` (h_min = <d>/10, h_max = <d>).
+/// optionally lubricated by a fluid of viscosity `lubrication_pa_s` (h_min = <d>/10, h_max = <d>),
+/// sliding friction `friction` (the deck's 0.1).
 pub fn bench_simulation(
     bed: &PackedBed,
     nx: usize,
     ny: usize,
     damping: DampingModel,
     lubrication_pa_s: Option<f64>,
+    friction: f64,
 ) -> Simulation {
     let l = bed.hi - bed.lo;
     let mut p = Particles::default();
-    let g = Material::granite();
+    let g = Material {
+        friction,
+        ..Material::granite()
+    };
     for ix in 0..nx {
         for iy in 0..ny {
             for s in &bed.spheres {

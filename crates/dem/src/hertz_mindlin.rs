@@ -26,65 +26,97 @@ pub struct ContactState {
     pub sqrt_mk: f64,
 }
 
-/// Force on body i and its tangential part (for the torque r_i n x F_t).
+/// Force on body i, its tangential part (for the torque r_i n x F_t) and the advanced
+/// tangential history.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactForce {
     pub force: Vec3,
     pub tangential: Vec3,
+    pub history: Vec3,
 }
 
-/// Evaluate the law and advance the tangential history `xi` by one step of length `dt`.
+/// The per-pair constants the step needs (from [`PairConstants::law`]): five numbers, so the
+/// batched pair kernel can hold them in lanes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLaw {
+    pub alpha_n: f64,
+    pub kt_over_kn: f64,
+    pub alpha_t_sqrt_ratio: f64,
+    pub friction: f64,
+    pub clamp_normal: bool,
+}
+
+impl PairConstants {
+    pub fn law(&self) -> ContactLaw {
+        ContactLaw {
+            alpha_n: self.alpha_n,
+            kt_over_kn: self.kt_over_kn,
+            alpha_t_sqrt_ratio: self.alpha_t_sqrt_ratio,
+            friction: self.friction,
+            clamp_normal: self.clamp_normal,
+        }
+    }
+}
+
+/// Evaluate the law with tangential history `xi` and advance it by one step of length `dt`.
+///
+/// Written without branches: every alternative (clamped or not, history rotated or not,
+/// sticking or sliding, frictional or not) is computed and the right one selected, so that
+/// the pair kernel's loop over a block of contacts vectorises (`crate::pair_kernel`). The
+/// arithmetic of each alternative is the same as a branchy version's, so the result is too,
+/// bit for bit; the values a select discards may be NaN (0/0 for an empty history), which
+/// is harmless.
 #[inline(always)]
-pub fn hertz_mindlin(pc: &PairConstants, c: &ContactState, xi: &mut Vec3, dt: f64) -> ContactForce {
+pub fn hertz_mindlin(law: &ContactLaw, c: &ContactState, xi: Vec3, dt: f64) -> ContactForce {
     let sd = c.overlap.sqrt(); // delta^{1/2}
     let qd = sd.sqrt(); // delta^{1/4}
     let kn = c.kn;
     let vn = c.v_rel.dot(&c.n); // d(delta)/dt, > 0 approaching
-    let mut fn_mag = kn * c.overlap * sd + pc.alpha_n * c.sqrt_mk * qd * vn;
-    if pc.clamp_normal && fn_mag < 0.0 {
-        fn_mag = 0.0;
-    }
-    let mut force = -fn_mag * c.n;
-    let mut ft = Vec3::zeros();
-    if pc.friction > 0.0 {
-        let vt = c.v_rel - vn * c.n;
-        // Rotate the history into the current tangent plane, keeping its length: project,
-        // then rescale by 1/sqrt(1 - x), x = (xi.n)^2/|xi|^2. The normal turns by ~omega dt
-        // per step, so x is tiny and the series 1 + x/2 + 3x^2/8 is exact to < 1e-12 for
-        // x < 1e-4 (error 5x^3/16); larger x takes the exact root.
-        let h2_old = xi.norm_squared();
-        if h2_old > 0.0 {
-            let along = xi.dot(&c.n);
-            *xi -= along * c.n;
-            let x = along * along / h2_old;
-            let scale = if x < 1e-4 {
-                1.0 + x * (0.5 + 0.375 * x)
-            } else if x < 1.0 {
-                1.0 / (1.0 - x).sqrt()
-            } else {
-                0.0 // history was purely normal: nothing tangential survives
-            };
-            *xi *= scale;
-        }
-        *xi += vt * dt;
-        // k_t = k_n (kt_coef/kn_coef); sqrt(m* k_t) = sqrt(m* k_n) sqrt(kt_coef/kn_coef).
-        let spring = kn * pc.kt_over_kn * sd;
-        let eta_t = pc.alpha_t_sqrt_ratio * c.sqrt_mk * qd;
-        ft = -spring * *xi - eta_t * vt;
-        let cap = pc.friction * fn_mag.abs();
-        let ft2 = ft.norm_squared();
-        if ft2 > cap * cap {
-            // Sliding: scale to the Coulomb limit and truncate the spring to match.
-            ft *= cap / ft2.sqrt();
-            *xi = -(ft + eta_t * vt) / spring;
-        }
-        force += ft;
+    let fn_raw = kn * c.overlap * sd + law.alpha_n * c.sqrt_mk * qd * vn;
+    let fn_mag = if law.clamp_normal && fn_raw < 0.0 {
+        0.0
     } else {
-        *xi = Vec3::zeros();
-    }
+        fn_raw
+    };
+    let normal = -fn_mag * c.n;
+    let vt = c.v_rel - vn * c.n;
+    // Rotate the history into the current tangent plane, keeping its length: project,
+    // then rescale by 1/sqrt(1 - x), x = (xi.n)^2/|xi|^2. The normal turns by ~omega dt
+    // per step, so x is tiny and the series 1 + x/2 + 3x^2/8 is exact to < 1e-12 for
+    // x < 1e-4 (error 5x^3/16); larger x takes the exact root; x = 1 (a purely normal
+    // history) leaves nothing tangential. An empty history stays as it is.
+    let h2_old = xi.norm_squared();
+    let along = xi.dot(&c.n);
+    let x = along * along / h2_old;
+    let series = 1.0 + x * (0.5 + 0.375 * x);
+    let exact = 1.0 / (1.0 - x).sqrt();
+    let scale = if x < 1e-4 {
+        series
+    } else if x < 1.0 {
+        exact
+    } else {
+        0.0
+    };
+    let rotated = (xi - along * c.n) * scale;
+    let xi_turned = if h2_old > 0.0 { rotated } else { xi };
+    let xi_new = xi_turned + vt * dt;
+    // k_t = k_n (kt_coef/kn_coef); sqrt(m* k_t) = sqrt(m* k_n) sqrt(kt_coef/kn_coef).
+    let spring = kn * law.kt_over_kn * sd;
+    let eta_t = law.alpha_t_sqrt_ratio * c.sqrt_mk * qd;
+    let ft_stick = -spring * xi_new - eta_t * vt;
+    let cap = law.friction * fn_mag.abs();
+    let ft2 = ft_stick.norm_squared();
+    // Sliding: scale to the Coulomb limit and truncate the spring to match.
+    let ft_slide = ft_stick * (cap / ft2.sqrt());
+    let xi_slide = -(ft_slide + eta_t * vt) / spring;
+    let sliding = ft2 > cap * cap;
+    let ft = if sliding { ft_slide } else { ft_stick };
+    let xi_out = if sliding { xi_slide } else { xi_new };
+    let frictional = law.friction > 0.0;
     ContactForce {
-        force,
-        tangential: ft,
+        force: if frictional { normal + ft } else { normal },
+        tangential: if frictional { ft } else { Vec3::zeros() },
+        history: if frictional { xi_out } else { Vec3::zeros() },
     }
 }
 
@@ -120,8 +152,8 @@ mod tests {
     fn static_normal_force_is_hertz() {
         let g = Material::granite();
         let pc = PairConstants::new(&g, &g, DampingModel::TsujiClamped);
-        let mut xi = Vec3::zeros();
-        let f = hertz_mindlin(&pc, &state(1e-6, Vec3::zeros()), &mut xi, 1e-7);
+        let xi = Vec3::zeros();
+        let f = hertz_mindlin(&pc.law(), &state(1e-6, Vec3::zeros()), xi, 1e-7);
         let expect = pc.kn_coef * (0.5e-3f64).sqrt() * 1e-6f64.powf(1.5);
         assert!((-f.force.z / expect - 1.0).abs() < 1e-12);
     }
@@ -131,12 +163,12 @@ mod tests {
         let g = Material::granite();
         let pc = PairConstants::new(&g, &g, DampingModel::TsujiClamped);
         let mut xi = Vec3::new(1e-3, 0.0, 0.0); // far beyond the cap
-        let f = hertz_mindlin(&pc, &state(1e-6, Vec3::new(0.1, 0.0, 0.0)), &mut xi, 1e-7);
+        let f = hertz_mindlin(&pc.law(), &state(1e-6, Vec3::new(0.1, 0.0, 0.0)), xi, 1e-7);
+        xi = f.history;
         let fn_mag = -f.force.z;
         assert!((f.tangential.norm() / (0.1 * fn_mag) - 1.0).abs() < 1e-12);
         // Re-evaluating with the truncated history and zero dt reproduces the capped force.
-        let mut xi2 = xi;
-        let f2 = hertz_mindlin(&pc, &state(1e-6, Vec3::new(0.1, 0.0, 0.0)), &mut xi2, 0.0);
+        let f2 = hertz_mindlin(&pc.law(), &state(1e-6, Vec3::new(0.1, 0.0, 0.0)), xi, 0.0);
         assert!((f2.tangential - f.tangential).norm() < 1e-12 * f.tangential.norm());
     }
 
@@ -144,9 +176,9 @@ mod tests {
     fn history_rotation_keeps_length() {
         let g = Material::granite();
         let pc = PairConstants::new(&g, &g, DampingModel::TsujiClamped);
-        let mut xi = Vec3::new(1e-9, 0.0, 1e-9);
-        let len = xi.norm();
-        hertz_mindlin(&pc, &state(1e-6, Vec3::zeros()), &mut xi, 0.0);
+        let xi0 = Vec3::new(1e-9, 0.0, 1e-9);
+        let len = xi0.norm();
+        let xi = hertz_mindlin(&pc.law(), &state(1e-6, Vec3::zeros()), xi0, 0.0).history;
         assert!(xi.z.abs() < 1e-24 && (xi.norm() / len - 1.0).abs() < 1e-12);
     }
 }

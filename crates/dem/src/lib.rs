@@ -24,6 +24,7 @@ pub mod material;
 pub mod neighbour;
 pub mod output;
 pub mod packing;
+pub mod pair_kernel;
 pub mod particles;
 pub mod runner;
 pub mod scene;

@@ -119,10 +119,31 @@ impl LubricationLaw {
     /// `gap` (clamped at h_min) and shear rate |v_t|/h.
     #[inline(always)]
     pub fn coefficients(&self, gap: f64, r_eff: f64, log_c: f64, vt_mag: f64) -> (f64, f64) {
-        let h = gap.max(self.h_min_m);
-        let (eta_n, eta_t) = self.viscosity.viscosities(vt_mag / h);
+        let h = self.clamped_gap(gap);
+        let eta = self.viscosity.viscosities(vt_mag / h);
+        self.coefficients_at(h, r_eff, log_c, (r_eff / h).ln(), eta)
+    }
+
+    /// The gap the law uses: h clamped below at h_min.
+    #[inline(always)]
+    pub fn clamped_gap(&self, gap: f64) -> f64 {
+        gap.max(self.h_min_m)
+    }
+
+    /// (c_n, c_t) at clamped gap `h`, given ln(R*/h) and (eta_N, eta_T): the part of
+    /// [`Self::coefficients`] after the two calls a vector loop cannot make (the logarithm and
+    /// the viscosity source), so the pair kernel can batch them (`crate::pair_kernel`).
+    #[inline(always)]
+    pub fn coefficients_at(
+        &self,
+        h: f64,
+        r_eff: f64,
+        log_c: f64,
+        ln_ratio: f64,
+        (eta_n, eta_t): (f64, f64),
+    ) -> (f64, f64) {
         let six_pi = 6.0 * std::f64::consts::PI;
-        let bracket = (log_c * (r_eff / h).ln() + 0.9588).max(0.0);
+        let bracket = (log_c * ln_ratio + 0.9588).max(0.0);
         (
             six_pi * eta_n * r_eff * r_eff / h,
             six_pi * eta_t * r_eff * bracket,
@@ -140,14 +161,26 @@ impl LubricationLaw {
         r_eff: f64,
         log_c: f64,
     ) -> LubricationForce {
-        let vn = v_rel.dot(n);
-        let vt = v_rel - vn * n;
+        let (vn, vt) = normal_and_tangential(n, v_rel);
         let (cn, ct) = self.coefficients(gap, r_eff, log_c, vt.norm());
-        let tangential = -ct * vt;
-        LubricationForce {
-            force: -cn * vn * n + tangential,
-            tangential,
-        }
+        force_from(n, vn, vt, cn, ct)
+    }
+}
+
+/// v_n = v.n and v_t = v - v_n n.
+#[inline(always)]
+pub fn normal_and_tangential(n: &Vec3, v_rel: &Vec3) -> (f64, Vec3) {
+    let vn = v_rel.dot(n);
+    (vn, v_rel - vn * n)
+}
+
+/// F = -c_n v_n n - c_t v_t (Eqs. 3-4 with their coefficients).
+#[inline(always)]
+pub fn force_from(n: &Vec3, vn: f64, vt: Vec3, cn: f64, ct: f64) -> LubricationForce {
+    let tangential = -ct * vt;
+    LubricationForce {
+        force: -cn * vn * n + tangential,
+        tangential,
     }
 }
 

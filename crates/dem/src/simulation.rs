@@ -13,6 +13,7 @@ use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactState};
 use crate::lubrication::LubricationLaw;
 use crate::material::{DampingModel, Material, PairConstants};
 use crate::neighbour::{Incidence, NeighbourSearch, PairList, CHUNK, SECOND};
+use crate::pair_kernel::{clear, evaluate_rows, PairCtx, PairParts};
 use crate::particles::{Particles, FREE};
 use crate::walls::{Placed, Wall};
 use crate::Vec3;
@@ -54,6 +55,11 @@ struct Scratch {
     pair_nxft: Vec<Vec3>,
     pair_touch: Vec<bool>,
     incidence: Option<Incidence>,
+    /// The material of every particle when they all share one (set at rebuilds).
+    one_material: Option<u16>,
+    /// Per listed pair, 0 where its history is known to be zero (see
+    /// `pair_kernel::evaluate_rows`); all 1 after a rebuild or a restart.
+    maybe_hist: Vec<u8>,
 }
 
 /// Energies in J. `dissipated_j` closes the balance: external work minus the change of
@@ -75,127 +81,16 @@ impl EnergyReport {
     }
 }
 
-/// Read-only view of what the pair kernel needs.
-struct PairCtx<'a> {
-    pos: &'a [Vec3],
-    vel: &'a [Vec3],
-    omega: &'a [Vec3],
-    radius: &'a [f64],
-    material: &'a [u16],
-    kn: &'a [f64],
-    sqrt_mk: &'a [f64],
-    table: &'a [PairConstants],
-    nm: usize,
-    shifts: [Vec3; 27],
-    dt: f64,
-    lubrication: Option<LubricationLaw>,
-}
-
+/// A particle's force and torque before any interaction: its weight if free, zero if it
+/// belongs to a rigid body (whose weight the body's own law carries).
 #[inline(always)]
-fn clear(xi: &mut Vec3) {
-    if xi.x != 0.0 || xi.y != 0.0 || xi.z != 0.0 {
-        *xi = Vec3::zeros();
-    }
-}
-
-/// The two parts of a pair's force on i (contact: Hertz-Mindlin, lubrication: Eqs. 3-5),
-/// each as (force, tangential part), along the unit normal `n` from i to j.
-struct PairParts {
-    n: Vec3,
-    contact: Option<(Vec3, Vec3)>,
-    lubrication: Option<(Vec3, Vec3)>,
-}
-
-impl PairParts {
-    /// Contact + lubrication (force, tangential part); None when neither acts.
-    #[inline(always)]
-    fn total(&self) -> Option<(Vec3, Vec3)> {
-        match (self.contact, self.lubrication) {
-            (Some(c), Some(l)) => Some((c.0 + l.0, c.1 + l.1)),
-            (Some(c), None) => Some(c),
-            (None, Some(l)) => Some(l),
-            (None, None) => None,
-        }
-    }
-}
-
-impl PairCtx<'_> {
-    /// Force on i and n x F_t of listed pair q = (i, j); None when nothing acts (history
-    /// cleared). `LUB` compiles the lubrication pass in or out, so dry scenes pay nothing.
-    #[inline(always)]
-    fn eval<const LUB: bool>(
-        &self,
-        i: usize,
-        j: usize,
-        q: usize,
-        shift: u8,
-        xi: &mut Vec3,
-    ) -> Option<(Vec3, Vec3)> {
-        let p = self.parts::<LUB>(i, j, q, shift, xi)?;
-        let (f, ft) = p.total()?;
-        Some((f, p.n.cross(&ft)))
-    }
-
-    /// The parts of [`Self::eval`], kept apart (inlined into `eval`: one kernel).
-    #[inline(always)]
-    fn parts<const LUB: bool>(
-        &self,
-        i: usize,
-        j: usize,
-        q: usize,
-        shift: u8,
-        xi: &mut Vec3,
-    ) -> Option<PairParts> {
-        let dx = self.pos[j] + self.shifts[shift as usize] - self.pos[i];
-        let d2 = dx.norm_squared();
-        let (ri, rj) = (self.radius[i], self.radius[j]);
-        let rs = ri + rj;
-        let cut = if LUB {
-            rs + self.lubrication.unwrap().h_max_m
-        } else {
-            rs
-        };
-        if d2 >= cut * cut {
-            clear(xi);
-            return None;
-        }
-        let d = d2.sqrt();
-        let n = dx * (1.0 / d);
-        let v_rel = self.vel[i] - self.vel[j] + (ri * self.omega[i] + rj * self.omega[j]).cross(&n);
-        let contact = if d < rs {
-            let c = ContactState {
-                n,
-                overlap: rs - d,
-                v_rel,
-                kn: self.kn[q],
-                sqrt_mk: self.sqrt_mk[q],
-            };
-            let pc = &self.table[self.material[i] as usize * self.nm + self.material[j] as usize];
-            let f = hertz_mindlin(pc, &c, xi, self.dt);
-            Some((f.force, f.tangential))
-        } else {
-            clear(xi);
-            None
-        };
-        let lubrication = if LUB {
-            let law = self.lubrication.unwrap();
-            let lf = law.force(
-                &n,
-                d - rs,
-                &v_rel,
-                ri * rj / rs,
-                law.log_coefficient(ri, rj),
-            );
-            Some((lf.force, lf.tangential))
-        } else {
-            None
-        };
-        Some(PairParts {
-            n,
-            contact,
-            lubrication,
-        })
-    }
+fn reset_force(group: u32, mass: f64, gravity: Vec3) -> (Vec3, Vec3) {
+    let f = if group == FREE {
+        mass * gravity
+    } else {
+        Vec3::zeros()
+    };
+    (f, Vec3::zeros())
 }
 
 /// Split `v` into consecutive mutable pieces at `bounds` (bounds[0] = 0, last = len).
@@ -297,6 +192,9 @@ impl Simulation {
                 .collect();
         }
         self.scratch.incidence = None;
+        self.scratch.maybe_hist.clear();
+        let m = &self.particles.material;
+        self.scratch.one_material = m.first().filter(|&&a| m.iter().all(|&b| b == a)).copied();
         self.fill_pair_stiffness();
     }
 
@@ -344,36 +242,42 @@ impl Simulation {
     pub fn step(&mut self) -> Result<()> {
         let dt = self.dt;
         let h = 0.5 * dt;
-        // First half kick and drift; the Verlet-skin check rides along (one pass over pos).
+        // First half kick and drift; the Verlet-skin check rides along (one pass over pos),
+        // and so does the reset of the forces to gravity for this step's accumulation.
         let lim2 = 0.25 * self.neighbours.skin * self.neighbours.skin;
-        let mut moved_too_far = self.neighbours.ref_pos.len() != self.particles.len();
-        if !moved_too_far {
+        let stale = self.neighbours.ref_pos.len() != self.particles.len();
+        if stale {
+            self.neighbours.ref_pos.clone_from(&self.particles.pos);
+        }
+        let g = self.gravity;
+        let mut moved_too_far = {
             let p = &mut self.particles;
-            moved_too_far = p
-                .vel
+            p.vel
                 .par_chunks_mut(CHUNK)
                 .zip(p.omega.par_chunks_mut(CHUNK))
                 .zip(p.pos.par_chunks_mut(CHUNK))
-                .zip(p.force.par_chunks(CHUNK))
-                .zip(p.torque.par_chunks(CHUNK))
+                .zip(p.force.par_chunks_mut(CHUNK))
+                .zip(p.torque.par_chunks_mut(CHUNK))
                 .zip(p.inv_mass.par_chunks(CHUNK))
                 .zip(p.inv_inertia.par_chunks(CHUNK))
+                .zip(p.mass.par_chunks(CHUNK))
                 .zip(p.group.par_chunks(CHUNK))
                 .zip(self.neighbours.ref_pos.par_chunks(CHUNK))
-                .map(|((((((((v, w), x), f), t), im), ii), g), x0)| {
+                .map(|(((((((((v, w), x), f), t), im), ii), m), grp), x0)| {
                     let mut far = false;
                     for k in 0..v.len() {
-                        if g[k] == FREE {
+                        if grp[k] == FREE {
                             v[k] += (h * im[k]) * f[k];
                             w[k] += (h * ii[k]) * t[k];
                             x[k] += dt * v[k];
                             far |= (x[k] - x0[k]).norm_squared() > lim2;
                         }
+                        (f[k], t[k]) = reset_force(grp[k], m[k], g);
                     }
                     far
                 })
-                .reduce(|| false, |a, b| a || b);
-        }
+                .reduce(|| false, |a, b| a || b)
+        } || stale;
         for grp in &mut self.groups {
             grp.body.half_kick(dt);
             let d = grp.body.drift(dt);
@@ -399,7 +303,7 @@ impl Simulation {
         if moved_too_far {
             self.rebuild_neighbours();
         }
-        self.compute_forces(dt);
+        self.accumulate_forces(dt);
         let bound2 = self.max_speed_m_s * self.max_speed_m_s;
         let bad = {
             let p = &mut self.particles;
@@ -488,15 +392,15 @@ impl Simulation {
                 .zip(p.group.par_chunks(CHUNK))
                 .for_each(|(((f, t), m), grp)| {
                     for k in 0..f.len() {
-                        f[k] = if grp[k] == FREE {
-                            m[k] * g
-                        } else {
-                            Vec3::zeros()
-                        };
-                        t[k] = Vec3::zeros();
+                        (f[k], t[k]) = reset_force(grp[k], m[k], g);
                     }
                 });
         }
+        self.accumulate_forces(dt_hist);
+    }
+
+    /// Add pair, wall and body forces to forces already reset to gravity.
+    fn accumulate_forces(&mut self, dt_hist: f64) {
         match (rayon::current_num_threads() > 1, self.lubrication.is_some()) {
             (true, true) => self.pair_forces_parallel::<true>(dt_hist),
             (true, false) => self.pair_forces_parallel::<false>(dt_hist),
@@ -528,6 +432,10 @@ impl Simulation {
             shifts: self.domain.shift_table(),
             dt,
             lubrication: self.lubrication,
+            uniform_law: self
+                .scratch
+                .one_material
+                .map(|m| self.pair_table[m as usize * (self.materials.len() + 1)].law()),
         }
     }
 
@@ -536,25 +444,38 @@ impl Simulation {
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pairs.hist);
+        let mut maybe_hist = self.take_maybe_hist();
         {
             let ctx = self.pair_ctx(dt);
-            let pl = &self.pairs;
-            for i in 0..force.len() {
-                let ri = ctx.radius[i];
-                for q in pl.row(i) {
-                    let j = pl.partner[q] as usize;
-                    if let Some((f, nxft)) = ctx.eval::<LUB>(i, j, q, pl.shift[q], &mut hist[q]) {
-                        force[i] += f;
-                        force[j] -= f;
-                        torque[i] += ri * nxft;
-                        torque[j] += ctx.radius[j] * nxft;
-                    }
-                }
-            }
+            let radius = &self.particles.radius;
+            evaluate_rows::<LUB, _>(
+                &ctx,
+                &self.pairs,
+                0..radius.len(),
+                &mut hist,
+                &mut maybe_hist,
+                0,
+                |_, i, j, f, nxft| {
+                    force[i] += f;
+                    force[j] -= f;
+                    torque[i] += radius[i] * nxft;
+                    torque[j] += radius[j] * nxft;
+                },
+            );
         }
         self.particles.force = force;
         self.particles.torque = torque;
         self.pairs.hist = hist;
+        self.scratch.maybe_hist = maybe_hist;
+    }
+
+    /// The history flags for this step (all 1 when the list is new to them).
+    fn take_maybe_hist(&mut self) -> Vec<u8> {
+        let mut flags = std::mem::take(&mut self.scratch.maybe_hist);
+        if flags.len() != self.pairs.len() {
+            flags = vec![1; self.pairs.len()];
+        }
+        flags
     }
 
     fn pair_forces_parallel<const LUB: bool>(&mut self, dt: f64) {
@@ -575,33 +496,29 @@ impl Simulation {
         let mut pf = std::mem::take(&mut self.scratch.pair_force);
         let mut pt = std::mem::take(&mut self.scratch.pair_nxft);
         let mut touch = std::mem::take(&mut self.scratch.pair_touch);
+        let mut maybe_hist = self.take_maybe_hist();
         {
             let ctx = self.pair_ctx(dt);
             let pl = &self.pairs;
             split_at_bounds(&mut hist, &bounds)
                 .into_par_iter()
+                .zip(split_at_bounds(&mut maybe_hist, &bounds))
                 .zip(split_at_bounds(&mut pf, &bounds))
                 .zip(split_at_bounds(&mut pt, &bounds))
                 .zip(split_at_bounds(&mut touch, &bounds))
                 .enumerate()
-                .for_each(|(c, (((hs, fs), ts), us))| {
+                .for_each(|(c, ((((hs, ms), fs), ts), us))| {
                     let base = bounds[c];
-                    for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
-                        for q in pl.row(i) {
-                            let k = q - base;
-                            let j = pl.partner[q] as usize;
-                            match ctx.eval::<LUB>(i, j, q, pl.shift[q], &mut hs[k]) {
-                                Some((f, nxft)) => {
-                                    fs[k] = f;
-                                    ts[k] = nxft;
-                                    us[k] = true;
-                                }
-                                None => us[k] = false,
-                            }
-                        }
-                    }
+                    us.fill(false);
+                    let rows = c * CHUNK..((c + 1) * CHUNK).min(n);
+                    evaluate_rows::<LUB, _>(&ctx, pl, rows, hs, ms, base, |q, _, _, f, nxft| {
+                        fs[q - base] = f;
+                        ts[q - base] = nxft;
+                        us[q - base] = true;
+                    });
                 });
         }
+        self.scratch.maybe_hist = maybe_hist;
         {
             let inc = self.scratch.incidence.as_ref().unwrap();
             let p = &mut self.particles;
@@ -694,7 +611,8 @@ impl Simulation {
                                 kn,
                                 sqrt_mk,
                             };
-                            let c = hertz_mindlin(pc, &cs, xi, dt);
+                            let c = hertz_mindlin(&pc.law(), &cs, *xi, dt);
+                            *xi = c.history;
                             f = c.force;
                             ft = c.tangential;
                         } else {

@@ -122,6 +122,7 @@ fn stirred_bed_is_bit_identical_on_one_and_two_threads() {
                 1,
                 dem::material::DampingModel::TsujiClamped,
                 lub,
+                0.1,
             );
             for (k, v) in sim.particles.vel.iter_mut().enumerate() {
                 let s = (k as f64 * 0.618_033_988_7).fract() - 0.5;

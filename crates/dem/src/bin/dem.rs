@@ -53,6 +53,10 @@ enum Cmd {
         /// Add lubrication by a fluid of this viscosity (h_min = <d>/10, h_max = <d>).
         #[arg(long)]
         lubrication_pa_s: Option<f64>,
+        /// Sliding friction of the spheres and the wall (the peer deck's 0.1; 0 measures
+        /// what a frictionless scene costs).
+        #[arg(long, default_value_t = 0.1)]
+        friction: f64,
     },
 }
 
@@ -106,7 +110,11 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             replicate,
             damping,
             lubrication_pa_s,
+            friction,
         } => {
+            if !(0.0..=10.0).contains(&friction) {
+                anyhow::bail!("--friction must be in [0, 10], got {friction}");
+            }
             let path = from.unwrap_or_else(dem::bench::default_bed_path);
             let (nx, ny) = parse_pair(&replicate)?;
             let damping = match damping.as_str() {
@@ -117,7 +125,8 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 }
             };
             let bed = dem::bench::read_packed(&path)?;
-            let mut sim = dem::bench::bench_simulation(&bed, nx, ny, damping, lubrication_pa_s);
+            let mut sim =
+                dem::bench::bench_simulation(&bed, nx, ny, damping, lubrication_pa_s, friction);
             for _ in 0..warmup {
                 sim.step()?;
             }
@@ -152,6 +161,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     "state_checksum": sim.state_checksum(),
                     "bed_file": path.display().to_string(),
                     "lubrication_pa_s": lubrication_pa_s,
+                    "friction": friction,
                 })
             );
         }

@@ -1,0 +1,573 @@
+//! The pair-force kernel: every listed pair, in list order, evaluated in blocks of
+//! [`LANES`] pairs held as struct-of-arrays, so the laws' arithmetic runs as vector loops.
+//!
+//! Per block: (1) a scalar pass walks the list, computes each pair's separation and copies
+//! what the laws need for the pairs in range into lanes (contact candidates into the
+//! contact lanes; with lubrication, every pair within h_max into the lubrication lanes);
+//! (2) branch-free loops over the lanes evaluate Hertz-Mindlin ([`hertz_mindlin`]) and the
+//! lubrication law (split around the logarithm, which stays a scalar libm call so results
+//! match the scalar formula); (3) a scalar pass hands each pair's force and n x F_t, in
+//! list order, to the caller (a scatter on one thread, per-pair slots on several).
+//!
+//! The laws are the same functions the walls and the diagnostics call, with the same
+//! arithmetic per pair, so results are bit-identical to evaluating pair by pair (the
+//! engine's checksum tests and `dem bench`'s `state_checksum` hold this). Why blocks and not
+//! a scalar loop: the scalar loop was bound by ~150 dependent floating-point operations
+//! per contact (perf: 84 % of the dry step); lanes let the compiler use the vector units.
+use crate::hertz_mindlin::{hertz_mindlin, ContactLaw, ContactState};
+use crate::lubrication::{
+    force_from, normal_and_tangential, LubricationLaw, Viscosity, ViscositySource,
+};
+use crate::material::PairConstants;
+use crate::neighbour::PairList;
+use crate::Vec3;
+
+/// Pairs per block: large enough to amortise the loop set-up, small enough that a block's
+/// lanes (~30 KiB) stay in L1.
+pub const LANES: usize = 64;
+type Lane = [f64; LANES];
+type Lane3 = [Lane; 3];
+const NO_CONTACT: u8 = u8::MAX;
+
+#[inline(always)]
+fn get3(a: &Lane3, k: usize) -> Vec3 {
+    Vec3::new(a[0][k], a[1][k], a[2][k])
+}
+#[inline(always)]
+fn set3(a: &mut Lane3, k: usize, v: Vec3) {
+    a[0][k] = v.x;
+    a[1][k] = v.y;
+    a[2][k] = v.z;
+}
+
+/// Read-only view of what the pair kernel needs.
+pub(crate) struct PairCtx<'a> {
+    pub pos: &'a [Vec3],
+    pub vel: &'a [Vec3],
+    pub omega: &'a [Vec3],
+    pub radius: &'a [f64],
+    pub material: &'a [u16],
+    pub kn: &'a [f64],
+    pub sqrt_mk: &'a [f64],
+    pub table: &'a [PairConstants],
+    pub nm: usize,
+    pub shifts: [Vec3; 27],
+    pub dt: f64,
+    pub lubrication: Option<LubricationLaw>,
+    /// The contact law when every pair has the same one (a single material): lanes then
+    /// skip the per-pair constants.
+    pub uniform_law: Option<ContactLaw>,
+}
+
+#[inline(always)]
+pub(crate) fn clear(xi: &mut Vec3) {
+    if xi.x != 0.0 || xi.y != 0.0 || xi.z != 0.0 {
+        *xi = Vec3::zeros();
+    }
+}
+
+/// The two parts of a pair's force on i (contact: Hertz-Mindlin, lubrication: Eqs. 3-5),
+/// each as (force, tangential part).
+pub(crate) struct PairParts {
+    pub contact: Option<(Vec3, Vec3)>,
+    pub lubrication: Option<(Vec3, Vec3)>,
+}
+
+impl PairParts {
+    /// Contact + lubrication (force, tangential part); None when neither acts.
+    pub fn total(&self) -> Option<(Vec3, Vec3)> {
+        match (self.contact, self.lubrication) {
+            (Some(c), Some(l)) => Some((c.0 + l.0, c.1 + l.1)),
+            (Some(c), None) => Some(c),
+            (None, Some(l)) => Some(l),
+            (None, None) => None,
+        }
+    }
+}
+
+/// What both laws read of a pair: separation, radii, relative velocity parts.
+struct PairLanes {
+    len: usize,
+    q: [u32; LANES],
+    i: [u32; LANES],
+    j: [u32; LANES],
+    dx: Lane3,
+    d2: Lane,
+    ri: Lane,
+    rj: Lane,
+    /// v_i - v_j and r_i w_i + r_j w_j: v_rel = vd + ws x n.
+    vd: Lane3,
+    ws: Lane3,
+}
+
+impl PairLanes {
+    fn new() -> Self {
+        PairLanes {
+            len: 0,
+            q: [0; LANES],
+            i: [0; LANES],
+            j: [0; LANES],
+            dx: [[0.0; LANES]; 3],
+            d2: [0.0; LANES],
+            ri: [0.0; LANES],
+            rj: [0.0; LANES],
+            vd: [[0.0; LANES]; 3],
+            ws: [[0.0; LANES]; 3],
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
+        let k = self.len;
+        let (ri, rj) = (ctx.radius[i], ctx.radius[j]);
+        self.q[k] = q as u32;
+        self.i[k] = i as u32;
+        self.j[k] = j as u32;
+        set3(&mut self.dx, k, dx);
+        self.d2[k] = d2;
+        self.ri[k] = ri;
+        self.rj[k] = rj;
+        set3(&mut self.vd, k, ctx.vel[i] - ctx.vel[j]);
+        set3(&mut self.ws, k, ri * ctx.omega[i] + rj * ctx.omega[j]);
+        self.len += 1;
+    }
+
+    /// Distance, unit normal i -> j and contact-point relative velocity of lane k.
+    #[inline(always)]
+    fn geometry(&self, k: usize) -> (f64, Vec3, Vec3) {
+        let d = self.d2[k].sqrt();
+        let n = get3(&self.dx, k) * (1.0 / d);
+        let v_rel = get3(&self.vd, k) + get3(&self.ws, k).cross(&n);
+        (d, n, v_rel)
+    }
+}
+
+/// Contact candidates (centre distance below r_i + r_j) and the Hertz-Mindlin results.
+struct ContactLanes {
+    pairs: PairLanes,
+    kn: Lane,
+    sqrt_mk: Lane,
+    alpha_n: Lane,
+    kt_over_kn: Lane,
+    alpha_t_sqrt_ratio: Lane,
+    friction: Lane,
+    /// 1 where the normal force is clamped at zero (f64, not bool: byte lanes keep the
+    /// loop from vectorising).
+    clamp: Lane,
+    hist: Lane3,
+    // Results.
+    n: Lane3,
+    force: Lane3,
+    tangential: Lane3,
+    /// r_i + r_j - d: the spheres touch where it is > 0 (exactly when d < r_i + r_j).
+    overlap: Lane,
+}
+
+impl ContactLanes {
+    fn new() -> Self {
+        let z = [0.0; LANES];
+        ContactLanes {
+            pairs: PairLanes::new(),
+            kn: z,
+            sqrt_mk: z,
+            alpha_n: z,
+            kt_over_kn: z,
+            alpha_t_sqrt_ratio: z,
+            friction: z,
+            clamp: z,
+            hist: [z; 3],
+            n: [z; 3],
+            force: [z; 3],
+            tangential: [z; 3],
+            overlap: z,
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64, xi: Vec3) {
+        let k = self.pairs.len;
+        self.pairs.push(ctx, q, i, j, dx, d2);
+        self.kn[k] = ctx.kn[q];
+        self.sqrt_mk[k] = ctx.sqrt_mk[q];
+        set3(&mut self.hist, k, xi);
+        if ctx.uniform_law.is_none() {
+            let law = ctx.table[ctx.material[i] as usize * ctx.nm + ctx.material[j] as usize].law();
+            self.alpha_n[k] = law.alpha_n;
+            self.kt_over_kn[k] = law.kt_over_kn;
+            self.alpha_t_sqrt_ratio[k] = law.alpha_t_sqrt_ratio;
+            self.friction[k] = law.friction;
+            self.clamp[k] = if law.clamp_normal { 1.0 } else { 0.0 };
+        }
+    }
+
+    /// Hertz-Mindlin on every lane with the scene's law (uniform or per lane), with the
+    /// widest vector unit the CPU has (the same IEEE operations either way, so the same bits).
+    fn evaluate(&mut self, dt: f64, uniform: Option<ContactLaw>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { self.evaluate_avx2(dt, uniform) };
+            return;
+        }
+        self.evaluate_lanes(dt, uniform);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_avx2(&mut self, dt: f64, uniform: Option<ContactLaw>) {
+        self.evaluate_lanes(dt, uniform);
+    }
+
+    #[inline(always)]
+    fn evaluate_lanes(&mut self, dt: f64, uniform: Option<ContactLaw>) {
+        match uniform {
+            // A literal zero friction lets the compiler drop the tangential work (a
+            // frictionless scene pays nothing for history).
+            Some(law) if law.friction == 0.0 => self.evaluate_with(dt, |_, _| ContactLaw {
+                friction: 0.0,
+                ..law
+            }),
+            Some(law) => self.evaluate_with(dt, |_, _| law),
+            None => self.evaluate_with(dt, |c, k| ContactLaw {
+                alpha_n: c.alpha_n[k],
+                kt_over_kn: c.kt_over_kn[k],
+                alpha_t_sqrt_ratio: c.alpha_t_sqrt_ratio[k],
+                friction: c.friction[k],
+                clamp_normal: c.clamp[k] != 0.0,
+            }),
+        }
+    }
+
+    /// `hist` becomes the advanced history (zero where the spheres only just fail to
+    /// touch, d = r_i + r_j).
+    #[inline(always)]
+    fn evaluate_with<L: Fn(&Self, usize) -> ContactLaw>(&mut self, dt: f64, law_of: L) {
+        let len = self.pairs.len.min(LANES);
+        for k in 0..len {
+            let (d, n, v_rel) = self.pairs.geometry(k);
+            let rs = self.pairs.ri[k] + self.pairs.rj[k];
+            let c = ContactState {
+                n,
+                overlap: rs - d,
+                v_rel,
+                kn: self.kn[k],
+                sqrt_mk: self.sqrt_mk[k],
+            };
+            let f = hertz_mindlin(&law_of(self, k), &c, get3(&self.hist, k), dt);
+            let touch = d < rs;
+            self.overlap[k] = rs - d;
+            set3(&mut self.n, k, n);
+            set3(&mut self.force, k, f.force);
+            set3(&mut self.tangential, k, f.tangential);
+            set3(
+                &mut self.hist,
+                k,
+                if touch { f.history } else { Vec3::zeros() },
+            );
+        }
+    }
+}
+
+/// Every pair within h_max (lubrication) and, per lane, its contact lane if any.
+struct LubricationLanes {
+    pairs: PairLanes,
+    contact: [u8; LANES],
+    // Stages.
+    n: Lane3,
+    vn: Lane,
+    vt: Lane3,
+    h: Lane,
+    r_eff: Lane,
+    log_c: Lane,
+    /// R*/h, then ln(R*/h).
+    ratio: Lane,
+    shear_rate: Lane,
+    // Results.
+    force: Lane3,
+    tangential: Lane3,
+}
+
+impl LubricationLanes {
+    fn new() -> Self {
+        let z = [0.0; LANES];
+        LubricationLanes {
+            pairs: PairLanes::new(),
+            contact: [NO_CONTACT; LANES],
+            n: [z; 3],
+            vn: z,
+            vt: [z; 3],
+            h: z,
+            r_eff: z,
+            log_c: z,
+            ratio: z,
+            shear_rate: z,
+            force: [z; 3],
+            tangential: [z; 3],
+        }
+    }
+
+    /// Eqs. 3-5 on every lane, as [`LubricationLaw::force`] computes them (AVX2 when the
+    /// CPU has it, as for the contact lanes).
+    fn evaluate(&mut self, law: &LubricationLaw) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { self.evaluate_avx2(law) };
+            return;
+        }
+        self.evaluate_lanes(law);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_avx2(&mut self, law: &LubricationLaw) {
+        self.evaluate_lanes(law);
+    }
+
+    #[inline(always)]
+    fn evaluate_lanes(&mut self, law: &LubricationLaw) {
+        let len = self.pairs.len.min(LANES);
+        for k in 0..len {
+            let (d, n, v_rel) = self.pairs.geometry(k);
+            let (ri, rj) = (self.pairs.ri[k], self.pairs.rj[k]);
+            let rs = ri + rj;
+            let r_eff = ri * rj / rs;
+            let (vn, vt) = normal_and_tangential(&n, &v_rel);
+            let h = law.clamped_gap(d - rs);
+            set3(&mut self.n, k, n);
+            self.vn[k] = vn;
+            set3(&mut self.vt, k, vt);
+            self.h[k] = h;
+            self.r_eff[k] = r_eff;
+            self.log_c[k] = law.log_coefficient(ri, rj);
+            self.ratio[k] = r_eff / h;
+            self.shear_rate[k] = vt.norm() / h;
+        }
+        for r in &mut self.ratio[..len] {
+            *r = r.ln();
+        }
+        match law.viscosity {
+            Viscosity::Constant(v) => self.finish(law, &v, len),
+            Viscosity::Closure(v) => self.finish(law, &v, len),
+        }
+    }
+
+    #[inline(always)]
+    fn finish<V: ViscositySource>(&mut self, law: &LubricationLaw, visc: &V, len: usize) {
+        for k in 0..len {
+            let eta = visc.viscosities(self.shear_rate[k]);
+            let h = self.h[k];
+            let (cn, ct) = law.coefficients_at(h, self.r_eff[k], self.log_c[k], self.ratio[k], eta);
+            let f = force_from(&get3(&self.n, k), self.vn[k], get3(&self.vt, k), cn, ct);
+            set3(&mut self.force, k, f.force);
+            set3(&mut self.tangential, k, f.tangential);
+        }
+    }
+}
+
+/// Evaluate the listed pairs of rows `rows` in list order and advance their history
+/// (`hist[q - base]` is pair q's). `emit(q, i, j, force on i, n x F_t)` is called, in
+/// increasing q, for every pair on which something acts.
+///
+/// `maybe_hist[q - base]` is 0 only where pair q's history is known to be zero (1 after a
+/// rebuild): a pair out of contact then costs a byte read instead of its 24-byte history
+/// (perf: that load was 14 % of the dry step; with lubrication most listed pairs never touch).
+pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+    ctx: &PairCtx,
+    pl: &PairList,
+    rows: std::ops::Range<usize>,
+    hist: &mut [Vec3],
+    maybe_hist: &mut [u8],
+    base: usize,
+    emit: E,
+) {
+    LANES_OF_THREAD.with_borrow_mut(|lanes| {
+        let (contact, lub) = &mut **lanes;
+        evaluate_rows_in::<LUB, E>(ctx, pl, rows, hist, maybe_hist, base, emit, contact, lub);
+    });
+}
+
+thread_local! {
+    /// Each thread's block lanes (~30 KiB), made once: small scenes step in microseconds,
+    /// and allocating and zeroing them per call showed in their profile.
+    static LANES_OF_THREAD: std::cell::RefCell<Box<(ContactLanes, LubricationLanes)>> =
+        std::cell::RefCell::new(Box::new((ContactLanes::new(), LubricationLanes::new())));
+}
+
+#[allow(clippy::too_many_arguments)]
+fn evaluate_rows_in<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+    ctx: &PairCtx,
+    pl: &PairList,
+    rows: std::ops::Range<usize>,
+    hist: &mut [Vec3],
+    maybe_hist: &mut [u8],
+    base: usize,
+    mut emit: E,
+    contact: &mut ContactLanes,
+    lub: &mut LubricationLanes,
+) {
+    contact.pairs.len = 0;
+    lub.pairs.len = 0;
+    let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
+    for i in rows {
+        let pi = ctx.pos[i];
+        let ri = ctx.radius[i];
+        for q in pl.row(i) {
+            let j = pl.partner[q] as usize;
+            let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
+            let d2 = dx.norm_squared();
+            let rs = ri + ctx.radius[j];
+            let xi = &mut hist[q - base];
+            // A NaN separation is kept in range with lubrication (its forces turn NaN and
+            // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
+            let candidate = d2 < rs * rs;
+            if LUB {
+                let cut = rs + h_max;
+                let flag = &mut maybe_hist[q - base];
+                if !candidate && *flag != 0 {
+                    clear(xi);
+                    *flag = 0;
+                }
+                if d2 >= cut * cut {
+                    continue;
+                }
+                lub.contact[lub.pairs.len] = if candidate {
+                    contact.push(ctx, q, i, j, dx, d2, *xi);
+                    *flag = 1;
+                    (contact.pairs.len - 1) as u8
+                } else {
+                    NO_CONTACT
+                };
+                lub.pairs.push(ctx, q, i, j, dx, d2);
+                if lub.pairs.len == LANES {
+                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+                }
+            } else {
+                // Dry: every pair is written to the next lane and only a candidate keeps
+                // it (about a third of listed pairs are not: a branch on it mispredicts).
+                let flag = &mut maybe_hist[q - base];
+                if candidate {
+                    contact.push(ctx, q, i, j, dx, d2, *xi);
+                    *flag = 1;
+                } else if *flag != 0 {
+                    clear(xi);
+                    *flag = 0;
+                }
+                if contact.pairs.len == LANES {
+                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+                }
+            }
+        }
+    }
+    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+}
+
+fn flush<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+    ctx: &PairCtx,
+    contact: &mut ContactLanes,
+    lub: &mut LubricationLanes,
+    hist: &mut [Vec3],
+    base: usize,
+    emit: &mut E,
+) {
+    contact.evaluate(ctx.dt, ctx.uniform_law);
+    let c = &*contact;
+    for k in 0..c.pairs.len {
+        hist[c.pairs.q[k] as usize - base] = get3(&c.hist, k);
+    }
+    if LUB {
+        lub.evaluate(ctx.lubrication.as_ref().unwrap());
+        let l = &*lub;
+        for k in 0..l.pairs.len {
+            let (mut f, mut ft) = (get3(&l.force, k), get3(&l.tangential, k));
+            let m = l.contact[k] as usize;
+            if m != NO_CONTACT as usize && c.overlap[m] > 0.0 {
+                f = get3(&c.force, m) + f;
+                ft = get3(&c.tangential, m) + ft;
+            }
+            let p = &l.pairs;
+            let nxft = get3(&l.n, k).cross(&ft);
+            emit(p.q[k] as usize, p.i[k] as usize, p.j[k] as usize, f, nxft);
+        }
+        lub.pairs.len = 0;
+    } else {
+        for k in 0..c.pairs.len {
+            if c.overlap[k] > 0.0 {
+                let p = &c.pairs;
+                let nxft = get3(&c.n, k).cross(&get3(&c.tangential, k));
+                emit(
+                    p.q[k] as usize,
+                    p.i[k] as usize,
+                    p.j[k] as usize,
+                    get3(&c.force, k),
+                    nxft,
+                );
+            }
+        }
+    }
+    contact.pairs.len = 0;
+}
+
+impl PairCtx<'_> {
+    /// One pair's parts at the current state from history `xi` (advanced in place), pair by
+    /// pair: for diagnostics (stress, force split). The same laws as the block kernel.
+    pub fn parts<const LUB: bool>(
+        &self,
+        i: usize,
+        j: usize,
+        q: usize,
+        shift: u8,
+        xi: &mut Vec3,
+    ) -> Option<PairParts> {
+        let dx = self.pos[j] + self.shifts[shift as usize] - self.pos[i];
+        let d2 = dx.norm_squared();
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        let rs = ri + rj;
+        let cut = if LUB {
+            rs + self.lubrication.unwrap().h_max_m
+        } else {
+            rs
+        };
+        if d2 >= cut * cut {
+            clear(xi);
+            return None;
+        }
+        let d = d2.sqrt();
+        let n = dx * (1.0 / d);
+        let v_rel = self.vel[i] - self.vel[j] + (ri * self.omega[i] + rj * self.omega[j]).cross(&n);
+        let contact = if d < rs {
+            let c = ContactState {
+                n,
+                overlap: rs - d,
+                v_rel,
+                kn: self.kn[q],
+                sqrt_mk: self.sqrt_mk[q],
+            };
+            let pc = &self.table[self.material[i] as usize * self.nm + self.material[j] as usize];
+            let f = hertz_mindlin(&pc.law(), &c, *xi, self.dt);
+            *xi = f.history;
+            Some((f.force, f.tangential))
+        } else {
+            clear(xi);
+            None
+        };
+        let lubrication = if LUB {
+            let law = self.lubrication.unwrap();
+            let lf = law.force(
+                &n,
+                d - rs,
+                &v_rel,
+                ri * rj / rs,
+                law.log_coefficient(ri, rj),
+            );
+            Some((lf.force, lf.tangential))
+        } else {
+            None
+        };
+        Some(PairParts {
+            contact,
+            lubrication,
+        })
+    }
+}

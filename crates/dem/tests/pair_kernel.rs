@@ -1,0 +1,138 @@
+//! The batched pair kernel (`dem::pair_kernel`) against the pair-by-pair evaluation of the
+//! same laws (`Simulation::pair_force_now`), bit for bit: random polydisperse spheres in a
+//! periodic box (several neighbour-grid levels, image shifts), random velocities, spins and
+//! tangential histories (sticking and sliding contacts, rotated histories), one or two
+//! materials (uniform and per-lane law constants, a frictionless pair type), both damping
+//! maps, dry and lubricated, on one thread (scatter) and two (per-pair slots + gather).
+mod common;
+use common::granite;
+use dem::domain::Domain;
+use dem::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
+use dem::material::DampingModel;
+use dem::particles::{Particles, Sphere, FREE};
+use dem::simulation::Simulation;
+use dem::Vec3;
+use rand::{Rng, SeedableRng};
+
+fn scene(materials: usize, damping: DampingModel, lubricated: bool, seed: u64) -> Simulation {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let l = 8e-3;
+    let mut p = Particles::default();
+    let mats = [granite(0.5, 0.1), granite(0.3, 0.0)];
+    for _ in 0..700 {
+        let r = rng.random_range(0.25e-3..0.9e-3);
+        let v = |rng: &mut rand_chacha::ChaCha8Rng, s: f64| {
+            Vec3::new(
+                rng.random_range(-s..s),
+                rng.random_range(-s..s),
+                rng.random_range(-s..s),
+            )
+        };
+        let s = Sphere {
+            pos: v(&mut rng, l / 2.0) + Vec3::repeat(l / 2.0),
+            vel: v(&mut rng, 3.0),
+            omega: v(&mut rng, 50.0),
+            radius: r,
+            material: rng.random_range(0..materials) as u16,
+            group: FREE,
+        };
+        p.push(s, mats[s.material as usize].density_kg_m3);
+    }
+    let domain = Domain {
+        lo: Vec3::zeros(),
+        hi: Vec3::repeat(l),
+        periodic: [true, true, true],
+    };
+    let mut sim = Simulation::new(
+        p,
+        domain,
+        mats[..materials].to_vec(),
+        damping,
+        vec![],
+        vec![],
+        Vec3::new(0.0, 0.0, -9.81),
+        1e-7,
+        0.1e-3,
+        1e9,
+    );
+    if lubricated {
+        sim.set_lubrication(LubricationLaw {
+            viscosity: Viscosity::Constant(ConstantViscosity { eta_pa_s: 0.3 }),
+            h_min_m: 0.05e-3,
+            h_max_m: 0.6e-3,
+            log_coefficient: LogCoefficient::JeffreyOnishi,
+        });
+    }
+    sim.initialize();
+    // Histories of every size and direction: small ones stick, large ones slide, the
+    // normal component exercises the rotation (series and exact root).
+    for xi in sim.pairs.hist.iter_mut() {
+        let m = rng.random_range(0.0..1.0f64).powi(3) * 2e-5;
+        *xi = Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        ) * m;
+    }
+    sim
+}
+
+/// Forces from the pair-by-pair path, scattered in list order as the engine does.
+fn reference_forces(sim: &Simulation) -> Vec<Vec3> {
+    let p = &sim.particles;
+    let mut f: Vec<Vec3> = (0..p.len()).map(|i| p.mass[i] * sim.gravity).collect();
+    for i in 0..p.len() {
+        for q in sim.pairs.row(i) {
+            if let Some(fq) = sim.pair_force_now(i, q) {
+                let j = sim.pairs.partner[q] as usize;
+                f[i] += fq;
+                f[j] -= fq;
+            }
+        }
+    }
+    f
+}
+
+fn bits(v: &[Vec3]) -> Vec<[u64; 3]> {
+    v.iter()
+        .map(|x| [x.x.to_bits(), x.y.to_bits(), x.z.to_bits()])
+        .collect()
+}
+
+#[test]
+fn block_kernel_equals_pair_by_pair_bit_for_bit() {
+    let mut checked = 0;
+    for materials in [1, 2] {
+        for damping in [DampingModel::TsujiClamped, DampingModel::Liggghts] {
+            for lubricated in [false, true] {
+                for threads in [1, 2] {
+                    let mut sim = scene(materials, damping, lubricated, 11);
+                    let (contacts, _) = sim.contact_counts();
+                    assert!(contacts > 1000, "scene too loose: {contacts} contacts");
+                    let expect = reference_forces(&sim);
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    pool.install(|| sim.compute_forces(0.0));
+                    let case = format!(
+                        "materials {materials}, {damping:?}, lubricated {lubricated}, \
+                         {threads} threads"
+                    );
+                    let got = bits(&sim.particles.force);
+                    let want = bits(&expect);
+                    let first = got.iter().zip(&want).position(|(a, b)| a != b);
+                    assert!(
+                        first.is_none(),
+                        "{case}: particle {} differs: {:?} vs {:?}",
+                        first.unwrap(),
+                        sim.particles.force[first.unwrap()],
+                        expect[first.unwrap()]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 16);
+}

@@ -1,0 +1,297 @@
+#!/usr/bin/env python3
+"""`make bench`: dem's throughput on the reference scene of shared/bench/, side by side with
+LIGGGHTS 3.8 when it is installed, and the issue-8 matrix (lubrication, friction, threads,
+size scaling, memory, neighbour rebuilds). Writes results/bench/ (CSV, PNG, provenance).
+
+Every comparison is a ratio of runs made in this one script, interleaved round by round, so
+the load of a shared machine hits both sides alike. Usage:
+
+    scripts/bench.py [--repeats 3] [--peer-steps 2000] [--quick]
+
+`--quick` runs a two-variant smoke test (seconds) instead of the matrix.
+"""
+import argparse
+import csv
+import datetime
+import hashlib
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(HERE, "results", "bench")
+BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "bench"))
+DEM = os.environ.get("DEM_BIN", os.path.join(HERE, "target", "release", "dem"))
+WARMUP = 100
+# Particle-steps per timed run: ~4 s at 8 M particle-steps/s.
+BUDGET = 3.2e7
+
+# (name, bed file, tiles, threads, extra flags, cost factor per particle-step)
+MATRIX = [
+    ("dry", "packed_20000.txt", 1, 1, [], 1.0),
+    ("lubricated", "packed_20000.txt", 1, 1, ["--lubrication-pa-s", "0.25"], 5.0),
+    ("frictionless", "packed_20000.txt", 1, 1, ["--friction", "0"], 1.0),
+    ("dry", "packed_20000.txt", 1, 2, [], 1.0),
+    ("dry", "packed_5000.txt", 1, 1, [], 1.0),
+    ("dry", "packed_20000.txt", 2, 1, [], 1.0),
+    ("dry", "packed_20000.txt", 3, 1, [], 1.0),
+    ("dry", "packed_20000.txt", 3, 2, [], 1.0),
+    ("dry", "packed_20000.txt", 4, 1, [], 1.0),
+    ("dry", "packed_20000.txt", 6, 1, [], 1.0),
+]
+QUICK = MATRIX[:2]
+SHEAR_CELL = os.environ.get("SHEAR_CELL_BIN", os.path.join(HERE, "target", "release", "shear-cell"))
+SHEARED_CONFIG = os.path.join(HERE, "scripts", "bench_sheared.toml")
+FIELDS = [
+    "round", "variant", "particles", "tiles", "threads", "steps", "wall_s",
+    "particle_steps_per_s", "ns_per_particle_step", "peak_rss_bytes", "rss_bytes_per_particle",
+    "neighbour_pairs", "contacts_per_particle", "rebuilds_per_1000_steps", "state_checksum",
+]
+
+
+def sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def write_atomic(path, text):
+    tmp = path + ".part"
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)
+
+
+def run_dem(bed, tiles, threads, flags, steps):
+    cmd = [DEM, "--threads", str(threads), "bench", "--from", os.path.join(BENCH_DIR, bed),
+           "--steps", str(steps), "--warmup", str(WARMUP), "--replicate", f"{tiles},{tiles}"]
+    out = subprocess.run(cmd + flags, check=True, capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def run_liggghts(steps):
+    log = tempfile.NamedTemporaryFile(suffix=".log", delete=False).name
+    subprocess.run(["liggghts", "-var", "N", "20000", "-var", "steps", str(steps), "-var",
+                    "warm", "300", "-in", "in.liggghts", "-log", log, "-screen", "none"],
+                   cwd=BENCH_DIR, check=True)
+    text = open(log).read()
+    os.unlink(log)
+    loop = [l for l in text.splitlines() if l.startswith("Loop time of")][-1]
+    seconds = float(loop.split()[3])
+    thermo = [l.split() for l in text.splitlines() if l.strip() and l.split()[0].isdigit()]
+    contacts = float(thermo[-1][4])
+    return seconds, contacts
+
+
+def peer(repeats, steps):
+    """LIGGGHTS and dem (identical physics: the deck's law, damping, friction, dt, skin)."""
+    rows = []
+    have = shutil.which("liggghts") is not None
+    for r in range(1, repeats + 1):
+        if have:
+            t, c = run_liggghts(steps)
+            rows.append([r, "liggghts", 20000, steps, 1, t, 20000 * steps / t, c])
+        cmd = [DEM, "--threads", "1", "bench", "--from",
+               os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps),
+               "--warmup", "300"]
+        d = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+        rows.append([r, "dem", d["particles"], steps, 1, d["wall_s"],
+                     d["particle_steps_per_s"], d["contacts_per_particle"]])
+        print(f"peer round {r}: " + ", ".join(f"{x[1]} {x[6] / 1e6:.2f} M" for x in rows[-2:]),
+              flush=True)
+    head = "run,code,particles,steps,threads,wall_s,particle_steps_per_s,contacts_per_particle\n"
+    write_atomic(os.path.join(OUT, "side_by_side.csv"),
+                 head + "".join(",".join(str(v) for v in row) + "\n" for row in rows))
+    by = {}
+    for row in rows:
+        by.setdefault(row[1], []).append(row[6])
+    summary = {code: statistics.median(v) for code, v in by.items()}
+    if have:
+        ratios = [d / l for d, l in zip(by["dem"], by["liggghts"])]
+        summary["ratio_per_round"] = ratios
+        summary["ratio_median"] = statistics.median(ratios)
+    return summary, have
+
+
+def matrix(variants, repeats):
+    rows = []
+    for r in range(1, repeats + 1):
+        for name, bed, tiles, threads, flags, cost in variants:
+            n_est = (20000 if "20000" in bed else 5000) * tiles * tiles
+            steps = max(100, int(BUDGET / cost / n_est))
+            d = run_dem(bed, tiles, threads, flags, steps)
+            n = d["particles"]
+            rows.append({
+                "round": r, "variant": name, "particles": n, "tiles": tiles, "threads": threads,
+                "steps": steps, "wall_s": d["wall_s"],
+                "particle_steps_per_s": d["particle_steps_per_s"],
+                "ns_per_particle_step": 1e9 / d["particle_steps_per_s"],
+                "peak_rss_bytes": d["peak_rss_bytes"],
+                "rss_bytes_per_particle": d["peak_rss_bytes"] / n,
+                "neighbour_pairs": d["neighbour_pairs"],
+                "contacts_per_particle": d["contacts_per_particle"],
+                "rebuilds_per_1000_steps": 1000.0 * d["neighbour_rebuilds"] / steps,
+                "state_checksum": d["state_checksum"],
+            })
+            print(f"round {r}: {name:12s} N={n:7d} threads={threads} "
+                  f"{d['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s, "
+                  f"{rows[-1]['rss_bytes_per_particle']:.0f} B/particle", flush=True)
+    with open(os.path.join(OUT, "matrix.csv.part"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(os.path.join(OUT, "matrix.csv.part"), os.path.join(OUT, "matrix.csv"))
+    return rows
+
+
+def sheared(repeats):
+    """The shear-cell scene (2,000 free spheres between walls of glued spheres), dry, at
+    I = 1e-2: particles cross cells and the list is rebuilt. Cost per free particle-step of
+    the whole run (packing, compression, shear, measurement), one thread."""
+    rows = []
+    for r in range(1, repeats + 1):
+        with tempfile.TemporaryDirectory() as out:
+            subprocess.run([SHEAR_CELL, "--threads", "1", "run", "--config", SHEARED_CONFIG,
+                            "--point", "dry_i1em2", "--out", out, "--quiet"], check=True)
+            row = json.load(open(os.path.join(out, "points", "dry_i1em2", "row.json")))
+        ps = row["particles"] * row["steps"] / row["wall_s"]
+        rows.append({"round": r, "particles": row["particles"], "steps": row["steps"],
+                     "wall_s": row["wall_s"], "particle_steps_per_s": ps,
+                     "ns_per_particle_step": 1e9 / ps,
+                     "inertial_number": row["inertial_number"]})
+        print(f"sheared round {r}: {ps / 1e6:.2f} M particle-steps/s "
+              f"(I = {row['inertial_number']:.3g})", flush=True)
+    with open(os.path.join(OUT, "sheared.csv.part"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(os.path.join(OUT, "sheared.csv.part"), os.path.join(OUT, "sheared.csv"))
+    return statistics.median(r["ns_per_particle_step"] for r in rows)
+
+
+def med(rows, **key):
+    v = [r["ns_per_particle_step"] for r in rows if all(r[k] == x for k, x in key.items())]
+    return statistics.median(v) if v else None
+
+
+def summarise(rows):
+    """The issue-8 figures of merit, each a ratio of medians measured in this run."""
+    out = {}
+    dry = med(rows, variant="dry", particles=20000, threads=1)
+    lub = med(rows, variant="lubricated", threads=1)
+    fric0 = med(rows, variant="frictionless", threads=1)
+    if lub:
+        out["lubricated_over_dry_cost"] = lub / dry
+    if fric0:
+        out["frictionless_over_dry_cost"] = fric0 / dry
+    for n in sorted({r["particles"] for r in rows if r["threads"] == 2}):
+        one, two = med(rows, variant="dry", particles=n, threads=1), med(
+            rows, variant="dry", particles=n, threads=2)
+        sums = {r["state_checksum"] for r in rows if r["variant"] == "dry" and r["particles"] == n}
+        out[f"two_thread_speedup_{n}"] = one / two
+        out[f"two_thread_bit_identical_{n}"] = len(sums) == 1
+    scale = {}
+    for n in sorted({r["particles"] for r in rows if r["variant"] == "dry" and r["threads"] == 1}):
+        scale[n] = med(rows, variant="dry", particles=n, threads=1) / dry
+    out["ns_per_particle_step_over_20000"] = scale
+    out["max_rss_bytes_per_particle"] = max(
+        r["rss_bytes_per_particle"] for r in rows if r["particles"] >= 80000) if any(
+        r["particles"] >= 80000 for r in rows) else None
+    out["static_bed_rebuilds_per_1000_steps"] = max(r["rebuilds_per_1000_steps"] for r in rows
+                                                    if r["variant"] == "dry")
+    return out
+
+
+def plot(rows, summary, peer_summary, footer):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib not installed (python3 -m pip install matplotlib): no PNG")
+        return False
+    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for threads, marker in [(1, "o"), (2, "s")]:
+        pts = sorted({r["particles"] for r in rows if r["variant"] == "dry"
+                      and r["threads"] == threads})
+        ys = [med(rows, variant="dry", particles=n, threads=threads) for n in pts]
+        a.plot(pts, ys, marker=marker, label=f"dem dry, {threads} thread(s)")
+    dry = med(rows, variant="dry", particles=20000, threads=1)
+    a.axhspan(0.75 * dry, 1.25 * dry, color="0.9", label="+-25 % of 20,000")
+    if "liggghts" in peer_summary:
+        a.axhline(1e9 / peer_summary["liggghts"], color="C3", ls="--",
+                  label="LIGGGHTS 3.8, 1 rank, 20,000")
+    a.set_xscale("log")
+    a.set_xlabel("particles")
+    a.set_ylabel("wall ns per particle-step")
+    a.set_title("Size scaling (reference bed tiled)")
+    a.legend(fontsize=8)
+    names = ["dry", "frictionless", "lubricated"]
+    vals = [1.0, summary.get("frictionless_over_dry_cost"), summary.get("lubricated_over_dry_cost")]
+    b.bar(names, [v or 0 for v in vals], color=["C0", "C2", "C1"])
+    b.axhline(1.5, color="C3", ls="--", label="issue 8: lubricated <= 1.5x dry")
+    b.set_ylabel("cost per particle-step / dry")
+    b.set_title("Scene-dependent work, 20,000 spheres, 1 thread")
+    b.legend(fontsize=8)
+    fig.text(0.01, 0.005, footer, fontsize=6, color="0.4")
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    tmp = os.path.join(OUT, "bench.part.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, os.path.join(OUT, "bench.png"))
+    return True
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--peer-steps", type=int, default=2000)
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    if args.repeats < 1 or args.peer_steps < 1:
+        sys.exit("--repeats and --peer-steps must be >= 1")
+    for exe in (DEM, SHEAR_CELL):
+        if not os.access(exe, os.X_OK):
+            sys.exit(f"{exe} not built: run `cargo build --release --workspace`")
+    os.makedirs(OUT, exist_ok=True)
+    peer_summary, have = peer(1 if args.quick else args.repeats, args.peer_steps)
+    rows = matrix(QUICK if args.quick else MATRIX, 1 if args.quick else max(2, args.repeats - 1))
+    summary = summarise(rows)
+    if not args.quick:
+        ns = sheared(2)
+        summary["sheared_ns_per_particle_step"] = ns
+        summary["sheared_over_static_cost"] = ns / med(rows, variant="dry", particles=20000,
+                                                       threads=1)
+    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
+                         capture_output=True, text=True).stdout.strip()
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                if l.startswith("model name")), platform.processor())
+    prov = {
+        "command": " ".join(["scripts/bench.py"] + sys.argv[1:]),
+        "code_version": git,
+        "dem_binary_sha256": sha256(DEM),
+        "bed_files_sha256": {b: sha256(os.path.join(BENCH_DIR, b))
+                             for b in ("packed_20000.txt", "packed_5000.txt")},
+        "sheared_config_sha256": sha256(SHEARED_CONFIG),
+        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "peer_installed": have,
+        "warmup_steps": WARMUP,
+        "peer": peer_summary,
+        "summary": summary,
+    }
+    footer = f"dem {git}, {prov['date_utc']}, {cpu}; scripts/bench.py (results/bench/)"
+    prov["png"] = plot(rows, summary, peer_summary, footer)
+    write_atomic(os.path.join(OUT, "provenance.json"), json.dumps(prov, indent=2) + "\n")
+    print(json.dumps({"peer": peer_summary, "summary": summary}, indent=2))
+
+
+if __name__ == "__main__":
+    main()
