@@ -36,6 +36,8 @@ pub struct Simulation {
     pub step: u64,
     pub time: f64,
     pub neighbours: NeighbourSearch,
+    /// The neighbour list and each pair's tangential history. Code that writes
+    /// `pairs.hist` directly must call [`Simulation::histories_edited`] afterwards.
     pub pairs: PairList,
     /// Tangential history of particle-wall contacts, index i * n_walls + w.
     pub wall_hist: Vec<Vec3>,
@@ -467,6 +469,12 @@ impl Simulation {
         self.particles.torque = torque;
         self.pairs.hist = hist;
         self.scratch.maybe_hist = maybe_hist;
+    }
+
+    /// Tell the engine that `pairs.hist` was written from outside: its record of which
+    /// histories are zero (which lets out-of-contact pairs skip theirs) starts again.
+    pub fn histories_edited(&mut self) {
+        self.scratch.maybe_hist.clear();
     }
 
     /// The history flags for this step (all 1 when the list is new to them).

@@ -74,6 +74,7 @@ fn scene(materials: usize, damping: DampingModel, lubricated: bool, seed: u64) -
             rng.random_range(-1.0..1.0),
         ) * m;
     }
+    sim.histories_edited();
     sim
 }
 
