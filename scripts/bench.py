@@ -28,6 +28,8 @@ OUT = os.path.join(HERE, "results", "bench")
 BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "bench"))
 DEM = os.environ.get("DEM_BIN", os.path.join(HERE, "target", "release", "dem"))
 WARMUP = 100
+# The peer deck's warm-up (rebuilds the contact history), used for both codes side by side.
+PEER_WARMUP = 300
 # Particle-steps per timed run: ~4 s at 8 M particle-steps/s.
 BUDGET = 3.2e7
 
@@ -47,11 +49,6 @@ MATRIX = [
 QUICK = MATRIX[:2]
 SHEAR_CELL = os.environ.get("SHEAR_CELL_BIN", os.path.join(HERE, "target", "release", "shear-cell"))
 SHEARED_CONFIG = os.path.join(HERE, "scripts", "bench_sheared.toml")
-FIELDS = [
-    "round", "variant", "particles", "tiles", "threads", "steps", "wall_s",
-    "particle_steps_per_s", "ns_per_particle_step", "peak_rss_bytes", "rss_bytes_per_particle",
-    "neighbour_pairs", "contacts_per_particle", "rebuilds_per_1000_steps", "state_checksum",
-]
 
 
 def sha256(path):
@@ -69,9 +66,19 @@ def write_atomic(path, text):
     os.replace(tmp, path)
 
 
-def run_dem(bed, tiles, threads, flags, steps):
+def write_csv_atomic(name, rows):
+    """results/bench/NAME from a list of dicts (columns in the first row's key order)."""
+    path = os.path.join(OUT, name)
+    with open(path + ".part", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(path + ".part", path)
+
+
+def run_dem(bed, tiles, threads, flags, steps, warmup=WARMUP):
     cmd = [DEM, "--threads", str(threads), "bench", "--from", os.path.join(BENCH_DIR, bed),
-           "--steps", str(steps), "--warmup", str(WARMUP), "--replicate", f"{tiles},{tiles}"]
+           "--steps", str(steps), "--warmup", str(warmup), "--replicate", f"{tiles},{tiles}"]
     out = subprocess.run(cmd + flags, check=True, capture_output=True, text=True).stdout
     return json.loads(out)
 
@@ -79,7 +86,7 @@ def run_dem(bed, tiles, threads, flags, steps):
 def run_liggghts(steps):
     log = tempfile.NamedTemporaryFile(suffix=".log", delete=False).name
     subprocess.run(["liggghts", "-var", "N", "20000", "-var", "steps", str(steps), "-var",
-                    "warm", "300", "-in", "in.liggghts", "-log", log, "-screen", "none"],
+                    "warm", str(PEER_WARMUP), "-in", "in.liggghts", "-log", log, "-screen", "none"],
                    cwd=BENCH_DIR, check=True)
     text = open(log).read()
     os.unlink(log)
@@ -94,24 +101,22 @@ def peer(repeats, steps):
     """LIGGGHTS and dem (identical physics: the deck's law, damping, friction, dt, skin)."""
     rows = []
     have = shutil.which("liggghts") is not None
+    def row(r, code, particles, wall_s, contacts):
+        return {"run": r, "code": code, "particles": particles, "steps": steps, "threads": 1,
+                "wall_s": wall_s, "particle_steps_per_s": particles * steps / wall_s,
+                "contacts_per_particle": contacts}
+
     for r in range(1, repeats + 1):
         if have:
-            t, c = run_liggghts(steps)
-            rows.append([r, "liggghts", 20000, steps, 1, t, 20000 * steps / t, c])
-        cmd = [DEM, "--threads", "1", "bench", "--from",
-               os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps),
-               "--warmup", "300"]
-        d = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-        rows.append([r, "dem", d["particles"], steps, 1, d["wall_s"],
-                     d["particle_steps_per_s"], d["contacts_per_particle"]])
-        print(f"peer round {r}: " + ", ".join(f"{x[1]} {x[6] / 1e6:.2f} M" for x in rows[-2:]),
-              flush=True)
-    head = "run,code,particles,steps,threads,wall_s,particle_steps_per_s,contacts_per_particle\n"
-    write_atomic(os.path.join(OUT, "side_by_side.csv"),
-                 head + "".join(",".join(str(v) for v in row) + "\n" for row in rows))
+            rows.append(row(r, "liggghts", 20000, *run_liggghts(steps)))
+        d = run_dem("packed_20000.txt", 1, 1, [], steps, warmup=PEER_WARMUP)
+        rows.append(row(r, "dem", d["particles"], d["wall_s"], d["contacts_per_particle"]))
+        print(f"peer round {r}: " + ", ".join(
+            f"{x['code']} {x['particle_steps_per_s'] / 1e6:.2f} M" for x in rows[-2:]), flush=True)
+    write_csv_atomic("side_by_side.csv", rows)
     by = {}
-    for row in rows:
-        by.setdefault(row[1], []).append(row[6])
+    for x in rows:
+        by.setdefault(x["code"], []).append(x["particle_steps_per_s"])
     summary = {code: statistics.median(v) for code, v in by.items()}
     if have:
         ratios = [d / l for d, l in zip(by["dem"], by["liggghts"])]
@@ -143,11 +148,7 @@ def matrix(variants, repeats):
             print(f"round {r}: {name:12s} N={n:7d} threads={threads} "
                   f"{d['particle_steps_per_s'] / 1e6:6.2f} M particle-steps/s, "
                   f"{rows[-1]['rss_bytes_per_particle']:.0f} B/particle", flush=True)
-    with open(os.path.join(OUT, "matrix.csv.part"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(os.path.join(OUT, "matrix.csv.part"), os.path.join(OUT, "matrix.csv"))
+    write_csv_atomic("matrix.csv", rows)
     return rows
 
 
@@ -168,11 +169,7 @@ def sheared(repeats):
                      "inertial_number": row["inertial_number"]})
         print(f"sheared round {r}: {ps / 1e6:.2f} M particle-steps/s "
               f"(I = {row['inertial_number']:.3g})", flush=True)
-    with open(os.path.join(OUT, "sheared.csv.part"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    os.replace(os.path.join(OUT, "sheared.csv.part"), os.path.join(OUT, "sheared.csv"))
+    write_csv_atomic("sheared.csv", rows)
     return statistics.median(r["ns_per_particle_step"] for r in rows)
 
 

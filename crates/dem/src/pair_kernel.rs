@@ -25,9 +25,56 @@ use crate::Vec3;
 /// Pairs per block: large enough to amortise the loop set-up, small enough that a block's
 /// lanes (~30 KiB) stay in L1.
 pub const LANES: usize = 64;
-type Lane = [f64; LANES];
-type Lane3 = [Lane; 3];
 const NO_CONTACT: u8 = u8::MAX;
+
+/// One value per lane. A newtype only so the lane structs can derive `Default` (arrays
+/// longer than 32 do not); it reads and slices as the array.
+#[derive(Clone, Copy)]
+struct Lanes<T>([T; LANES]);
+type Lane = Lanes<f64>;
+type Lane3 = [Lane; 3];
+
+impl<T: Copy + Default> Default for Lanes<T> {
+    fn default() -> Self {
+        Lanes([T::default(); LANES])
+    }
+}
+impl<T> std::ops::Deref for Lanes<T> {
+    type Target = [T; LANES];
+    fn deref(&self) -> &[T; LANES] {
+        &self.0
+    }
+}
+impl<T> std::ops::DerefMut for Lanes<T> {
+    fn deref_mut(&mut self) -> &mut [T; LANES] {
+        &mut self.0
+    }
+}
+
+/// The lane loops, run by [`with_widest_vectors`].
+trait LaneLoops {
+    type Args: Copy;
+    fn run(&mut self, args: Self::Args);
+}
+
+/// Run `lanes`' loops compiled for AVX2 when the CPU has it, else as built (SSE2 on
+/// x86-64): the same IEEE operations either way (Rust never fuses a multiply and an add on
+/// its own), so the same bits; only the width of the vector loops changes. Runtime
+/// detection keeps one binary portable. (`run` is `#[inline(always)]`, which is what makes
+/// it compile inside the AVX2 function; a closure here was not inlined and got no vectors.)
+fn with_widest_vectors<T: LaneLoops>(lanes: &mut T, args: T::Args) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        #[target_feature(enable = "avx2")]
+        unsafe fn avx2<T: LaneLoops>(lanes: &mut T, args: T::Args) {
+            lanes.run(args)
+        }
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        unsafe { avx2(lanes, args) };
+        return;
+    }
+    lanes.run(args)
+}
 
 #[inline(always)]
 fn get3(a: &Lane3, k: usize) -> Vec3 {
@@ -86,11 +133,12 @@ impl PairParts {
 }
 
 /// What both laws read of a pair: separation, radii, relative velocity parts.
+#[derive(Default)]
 struct PairLanes {
     len: usize,
-    q: [u32; LANES],
-    i: [u32; LANES],
-    j: [u32; LANES],
+    q: Lanes<u32>,
+    i: Lanes<u32>,
+    j: Lanes<u32>,
     dx: Lane3,
     d2: Lane,
     ri: Lane,
@@ -101,21 +149,6 @@ struct PairLanes {
 }
 
 impl PairLanes {
-    fn new() -> Self {
-        PairLanes {
-            len: 0,
-            q: [0; LANES],
-            i: [0; LANES],
-            j: [0; LANES],
-            dx: [[0.0; LANES]; 3],
-            d2: [0.0; LANES],
-            ri: [0.0; LANES],
-            rj: [0.0; LANES],
-            vd: [[0.0; LANES]; 3],
-            ws: [[0.0; LANES]; 3],
-        }
-    }
-
     #[inline(always)]
     fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
         let k = self.len;
@@ -143,6 +176,7 @@ impl PairLanes {
 }
 
 /// Contact candidates (centre distance below r_i + r_j) and the Hertz-Mindlin results.
+#[derive(Default)]
 struct ContactLanes {
     pairs: PairLanes,
     kn: Lane,
@@ -164,25 +198,6 @@ struct ContactLanes {
 }
 
 impl ContactLanes {
-    fn new() -> Self {
-        let z = [0.0; LANES];
-        ContactLanes {
-            pairs: PairLanes::new(),
-            kn: z,
-            sqrt_mk: z,
-            alpha_n: z,
-            kt_over_kn: z,
-            alpha_t_sqrt_ratio: z,
-            friction: z,
-            clamp: z,
-            hist: [z; 3],
-            n: [z; 3],
-            force: [z; 3],
-            tangential: [z; 3],
-            overlap: z,
-        }
-    }
-
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64, xi: Vec3) {
@@ -200,27 +215,14 @@ impl ContactLanes {
             self.clamp[k] = if law.clamp_normal { 1.0 } else { 0.0 };
         }
     }
+}
 
-    /// Hertz-Mindlin on every lane with the scene's law (uniform or per lane), with the
-    /// widest vector unit the CPU has (the same IEEE operations either way, so the same bits).
-    fn evaluate(&mut self, dt: f64, uniform: Option<ContactLaw>) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { self.evaluate_avx2(dt, uniform) };
-            return;
-        }
-        self.evaluate_lanes(dt, uniform);
-    }
+impl LaneLoops for ContactLanes {
+    type Args = (f64, Option<ContactLaw>);
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_avx2(&mut self, dt: f64, uniform: Option<ContactLaw>) {
-        self.evaluate_lanes(dt, uniform);
-    }
-
+    /// Hertz-Mindlin on every lane with the scene's law (uniform or per lane).
     #[inline(always)]
-    fn evaluate_lanes(&mut self, dt: f64, uniform: Option<ContactLaw>) {
+    fn run(&mut self, (dt, uniform): Self::Args) {
         match uniform {
             // A literal zero friction lets the compiler drop the tangential work (a
             // frictionless scene pays nothing for history).
@@ -238,7 +240,9 @@ impl ContactLanes {
             }),
         }
     }
+}
 
+impl ContactLanes {
     /// `hist` becomes the advanced history (zero where the spheres only just fail to
     /// touch, d = r_i + r_j).
     #[inline(always)]
@@ -270,9 +274,10 @@ impl ContactLanes {
 }
 
 /// Every pair within h_max (lubrication) and, per lane, its contact lane if any.
+#[derive(Default)]
 struct LubricationLanes {
     pairs: PairLanes,
-    contact: [u8; LANES],
+    contact: Lanes<u8>,
     // Stages.
     n: Lane3,
     vn: Lane,
@@ -288,45 +293,19 @@ struct LubricationLanes {
     tangential: Lane3,
 }
 
-impl LubricationLanes {
-    fn new() -> Self {
-        let z = [0.0; LANES];
-        LubricationLanes {
-            pairs: PairLanes::new(),
-            contact: [NO_CONTACT; LANES],
-            n: [z; 3],
-            vn: z,
-            vt: [z; 3],
-            h: z,
-            r_eff: z,
-            log_c: z,
-            ratio: z,
-            shear_rate: z,
-            force: [z; 3],
-            tangential: [z; 3],
-        }
-    }
+impl LaneLoops for LubricationLanes {
+    type Args = LubricationLaw;
 
-    /// Eqs. 3-5 on every lane, as [`LubricationLaw::force`] computes them (AVX2 when the
-    /// CPU has it, as for the contact lanes).
-    fn evaluate(&mut self, law: &LubricationLaw) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { self.evaluate_avx2(law) };
-            return;
-        }
-        self.evaluate_lanes(law);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_avx2(&mut self, law: &LubricationLaw) {
-        self.evaluate_lanes(law);
-    }
-
+    /// Eqs. 3-5 on every lane, as [`LubricationLaw::force`] computes them.
     #[inline(always)]
-    fn evaluate_lanes(&mut self, law: &LubricationLaw) {
+    fn run(&mut self, law: LubricationLaw) {
+        self.evaluate(&law);
+    }
+}
+
+impl LubricationLanes {
+    #[inline(always)]
+    fn evaluate(&mut self, law: &LubricationLaw) {
         let len = self.pairs.len.min(LANES);
         for k in 0..len {
             let (d, n, v_rel) = self.pairs.geometry(k);
@@ -392,7 +371,7 @@ thread_local! {
     /// Each thread's block lanes (~30 KiB), made once: small scenes step in microseconds,
     /// and allocating and zeroing them per call showed in their profile.
     static LANES_OF_THREAD: std::cell::RefCell<Box<(ContactLanes, LubricationLanes)>> =
-        std::cell::RefCell::new(Box::new((ContactLanes::new(), LubricationLanes::new())));
+        std::cell::RefCell::new(Box::default());
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -422,41 +401,32 @@ fn evaluate_rows_in<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
             // A NaN separation is kept in range with lubrication (its forces turn NaN and
             // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
             let candidate = d2 < rs * rs;
-            if LUB {
-                let cut = rs + h_max;
-                let flag = &mut maybe_hist[q - base];
-                if !candidate && *flag != 0 {
-                    clear(xi);
-                    *flag = 0;
-                }
-                if d2 >= cut * cut {
+            let flag = &mut maybe_hist[q - base];
+            if candidate {
+                contact.push(ctx, q, i, j, dx, d2, *xi);
+                *flag = 1;
+            } else if *flag != 0 {
+                clear(xi);
+                *flag = 0;
+            }
+            // A candidate is always within h_max too, so the contact lanes never fill
+            // before the lubrication lanes.
+            let full = if LUB {
+                if d2 >= (rs + h_max) * (rs + h_max) {
                     continue;
                 }
                 lub.contact[lub.pairs.len] = if candidate {
-                    contact.push(ctx, q, i, j, dx, d2, *xi);
-                    *flag = 1;
                     (contact.pairs.len - 1) as u8
                 } else {
                     NO_CONTACT
                 };
                 lub.pairs.push(ctx, q, i, j, dx, d2);
-                if lub.pairs.len == LANES {
-                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
-                }
+                lub.pairs.len == LANES
             } else {
-                // Dry: every pair is written to the next lane and only a candidate keeps
-                // it (about a third of listed pairs are not: a branch on it mispredicts).
-                let flag = &mut maybe_hist[q - base];
-                if candidate {
-                    contact.push(ctx, q, i, j, dx, d2, *xi);
-                    *flag = 1;
-                } else if *flag != 0 {
-                    clear(xi);
-                    *flag = 0;
-                }
-                if contact.pairs.len == LANES {
-                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
-                }
+                contact.pairs.len == LANES
+            };
+            if full {
+                flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
             }
         }
     }
@@ -471,13 +441,13 @@ fn flush<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
     base: usize,
     emit: &mut E,
 ) {
-    contact.evaluate(ctx.dt, ctx.uniform_law);
+    with_widest_vectors(contact, (ctx.dt, ctx.uniform_law));
     let c = &*contact;
     for k in 0..c.pairs.len {
         hist[c.pairs.q[k] as usize - base] = get3(&c.hist, k);
     }
     if LUB {
-        lub.evaluate(ctx.lubrication.as_ref().unwrap());
+        with_widest_vectors(lub, ctx.lubrication.unwrap());
         let l = &*lub;
         for k in 0..l.pairs.len {
             let (mut f, mut ft) = (get3(&l.force, k), get3(&l.tangential, k));

@@ -9,7 +9,7 @@
 use crate::bodies::RigidGroup;
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
-use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactState};
+use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactLaw, ContactState};
 use crate::lubrication::LubricationLaw;
 use crate::material::{DampingModel, Material, PairConstants};
 use crate::neighbour::{Incidence, NeighbourSearch, PairList, CHUNK, SECOND};
@@ -57,8 +57,9 @@ struct Scratch {
     pair_nxft: Vec<Vec3>,
     pair_touch: Vec<bool>,
     incidence: Option<Incidence>,
-    /// The material of every particle when they all share one (set at rebuilds).
-    one_material: Option<u16>,
+    /// The contact law of every particle pair when the particles share one material (set
+    /// at rebuilds; lets the pair kernel skip per-pair constants).
+    uniform_law: Option<ContactLaw>,
     /// Per listed pair, 0 where its history is known to be zero (see
     /// `pair_kernel::evaluate_rows`); all 1 after a rebuild or a restart.
     maybe_hist: Vec<u8>,
@@ -196,7 +197,11 @@ impl Simulation {
         self.scratch.incidence = None;
         self.scratch.maybe_hist.clear();
         let m = &self.particles.material;
-        self.scratch.one_material = m.first().filter(|&&a| m.iter().all(|&b| b == a)).copied();
+        let nm = self.materials.len();
+        self.scratch.uniform_law = m
+            .first()
+            .filter(|&&a| m.iter().all(|&b| b == a))
+            .map(|&a| self.pair_table[a as usize * (nm + 1)].law());
         self.fill_pair_stiffness();
     }
 
@@ -434,10 +439,7 @@ impl Simulation {
             shifts: self.domain.shift_table(),
             dt,
             lubrication: self.lubrication,
-            uniform_law: self
-                .scratch
-                .one_material
-                .map(|m| self.pair_table[m as usize * (self.materials.len() + 1)].law()),
+            uniform_law: self.scratch.uniform_law,
         }
     }
 
