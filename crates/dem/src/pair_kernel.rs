@@ -359,11 +359,55 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
     hist: &mut [Vec3],
     maybe_hist: &mut [u8],
     base: usize,
-    emit: E,
+    mut emit: E,
 ) {
     LANES_OF_THREAD.with_borrow_mut(|lanes| {
         let (contact, lub) = &mut **lanes;
-        evaluate_rows_in::<LUB, E>(ctx, pl, rows, hist, maybe_hist, base, emit, contact, lub);
+        contact.pairs.len = 0;
+        lub.pairs.len = 0;
+        let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
+        for i in rows {
+            let pi = ctx.pos[i];
+            let ri = ctx.radius[i];
+            for q in pl.row(i) {
+                let j = pl.partner[q] as usize;
+                let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
+                let d2 = dx.norm_squared();
+                let rs = ri + ctx.radius[j];
+                let xi = &mut hist[q - base];
+                // A NaN separation is kept in range with lubrication (its forces turn NaN and
+                // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
+                let candidate = d2 < rs * rs;
+                let flag = &mut maybe_hist[q - base];
+                if candidate {
+                    contact.push(ctx, q, i, j, dx, d2, *xi);
+                    *flag = 1;
+                } else if *flag != 0 {
+                    clear(xi);
+                    *flag = 0;
+                }
+                // A candidate is always within h_max too, so the contact lanes never fill
+                // before the lubrication lanes.
+                let full = if LUB {
+                    if d2 >= (rs + h_max) * (rs + h_max) {
+                        continue;
+                    }
+                    lub.contact[lub.pairs.len] = if candidate {
+                        (contact.pairs.len - 1) as u8
+                    } else {
+                        NO_CONTACT
+                    };
+                    lub.pairs.push(ctx, q, i, j, dx, d2);
+                    lub.pairs.len == LANES
+                } else {
+                    contact.pairs.len == LANES
+                };
+                if full {
+                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+                }
+            }
+        }
+        flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
     });
 }
 
@@ -372,65 +416,6 @@ thread_local! {
     /// and allocating and zeroing them per call showed in their profile.
     static LANES_OF_THREAD: std::cell::RefCell<Box<(ContactLanes, LubricationLanes)>> =
         std::cell::RefCell::new(Box::default());
-}
-
-#[allow(clippy::too_many_arguments)]
-fn evaluate_rows_in<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
-    ctx: &PairCtx,
-    pl: &PairList,
-    rows: std::ops::Range<usize>,
-    hist: &mut [Vec3],
-    maybe_hist: &mut [u8],
-    base: usize,
-    mut emit: E,
-    contact: &mut ContactLanes,
-    lub: &mut LubricationLanes,
-) {
-    contact.pairs.len = 0;
-    lub.pairs.len = 0;
-    let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
-    for i in rows {
-        let pi = ctx.pos[i];
-        let ri = ctx.radius[i];
-        for q in pl.row(i) {
-            let j = pl.partner[q] as usize;
-            let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
-            let d2 = dx.norm_squared();
-            let rs = ri + ctx.radius[j];
-            let xi = &mut hist[q - base];
-            // A NaN separation is kept in range with lubrication (its forces turn NaN and
-            // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
-            let candidate = d2 < rs * rs;
-            let flag = &mut maybe_hist[q - base];
-            if candidate {
-                contact.push(ctx, q, i, j, dx, d2, *xi);
-                *flag = 1;
-            } else if *flag != 0 {
-                clear(xi);
-                *flag = 0;
-            }
-            // A candidate is always within h_max too, so the contact lanes never fill
-            // before the lubrication lanes.
-            let full = if LUB {
-                if d2 >= (rs + h_max) * (rs + h_max) {
-                    continue;
-                }
-                lub.contact[lub.pairs.len] = if candidate {
-                    (contact.pairs.len - 1) as u8
-                } else {
-                    NO_CONTACT
-                };
-                lub.pairs.push(ctx, q, i, j, dx, d2);
-                lub.pairs.len == LANES
-            } else {
-                contact.pairs.len == LANES
-            };
-            if full {
-                flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
-            }
-        }
-    }
-    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
 }
 
 fn flush<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
