@@ -49,6 +49,10 @@ MATRIX = [
 QUICK = MATRIX[:2]
 SHEAR_CELL = os.environ.get("SHEAR_CELL_BIN", os.path.join(HERE, "target", "release", "shear-cell"))
 SHEARED_CONFIG = os.path.join(HERE, "scripts", "bench_sheared.toml")
+PIPELINE = os.path.join(HERE, "pipeline.toml")
+# Settled beds are made once per code version and arguments (about 7 + 3 minutes here).
+BED_CACHE = os.path.join(HERE, "target", "bench-beds")
+BED_COUNT, BED_SIDE_M, BED_YOUNG_SCALE = 20000, 0.15, 1e-3
 
 
 def sha256(path):
@@ -173,6 +177,82 @@ def sheared(repeats):
     return statistics.median(r["ns_per_particle_step"] for r in rows)
 
 
+def coarse_gradation():
+    """The compactor's coarse spheres from pipeline.toml's [coarse.mix]: the sieve classes
+    above coarse_min_m, diameters uniform within a class (as crates/compactor/src/mix.rs
+    draws them), number fraction = mass fraction / E[d^3]."""
+    import tomllib
+    mix = tomllib.load(open(PIPELINE, "rb"))["coarse"]["mix"]
+    sieves, passing = mix["sieves_m"], mix["passing_percent"]
+    classes, weights = [], []
+    for k in range(len(sieves) - 1):
+        hi, lo = sieves[k], sieves[k + 1]
+        if lo < mix["coarse_min_m"] - 1e-12:
+            break
+        mean_d3 = (hi ** 4 - lo ** 4) / (4 * (hi - lo))
+        classes.append([lo, hi])
+        weights.append((passing[k] - passing[k + 1]) / mean_d3)
+    frac = [w / sum(weights) for w in weights]
+    mean_d = sum(f * (a + b) / 2 for f, (a, b) in zip(frac, classes))
+    return {"distribution": "classes", "diameters_m": classes, "number_fraction": frac}, mean_d
+
+
+def make_bed(name, sizes):
+    """`dem make-bed` into the cache unless a bed of the same arguments and code exists."""
+    version = subprocess.run([DEM, "--version"], capture_output=True, text=True).stdout.strip()
+    args = ["--sizes-json", json.dumps(sizes), "--count", str(BED_COUNT), "--side-m",
+            str(BED_SIDE_M), "--young-scale", str(BED_YOUNG_SCALE), "--seed", "1"]
+    key = hashlib.sha256(json.dumps([version] + args).encode()).hexdigest()[:16]
+    path = os.path.join(BED_CACHE, f"{name}_{key}.txt")
+    if not os.path.exists(path):
+        os.makedirs(BED_CACHE, exist_ok=True)
+        print(f"settling the {name} bed (once; cached as {path})", flush=True)
+        subprocess.run([DEM, "make-bed"] + args + ["--out", path], check=True)
+    return path
+
+
+def polydisperse(repeats):
+    """Issue 8's size-ratio target: a bed of the compactor gradation against a monodisperse
+    bed of its number-mean diameter, both poured and settled the same way (same count, box,
+    modulus, seed), benched alternately. Cost per contact (sphere-sphere + wall) and the
+    cost of a forced neighbour rebuild per particle."""
+    sizes, mean_d = coarse_gradation()
+    beds = {"polydisperse": make_bed("polydisperse", sizes),
+            "monodisperse": make_bed("monodisperse", {"distribution": "uniform",
+                                                      "min_m": mean_d, "max_m": mean_d})}
+    rows = []
+    for r in range(1, repeats + 1):
+        for name, bed in beds.items():
+            d = run_dem(bed, 1, 1, ["--rebuilds", "3"], 2000, warmup=PEER_WARMUP)
+            rows.append({
+                "round": r, "variant": name, "particles": d["particles"],
+                "size_ratio": d["size_ratio"], "steps": d["steps"], "wall_s": d["wall_s"],
+                "ns_per_particle_step": 1e9 / d["particle_steps_per_s"],
+                "contacts_per_particle": d["contacts_per_particle"],
+                "wall_contacts": d["wall_contacts"],
+                "ns_per_contact": d["ns_per_contact"],
+                "neighbour_pairs": d["neighbour_pairs"],
+                "rebuilds_per_1000_steps": 1000.0 * d["neighbour_rebuilds"] / d["steps"],
+                "rebuild_ns_per_particle": 1e9 * d["rebuild_s"] / d["particles"],
+                "bed_sha256": sha256(bed),
+            })
+            print(f"polydisperse round {r}: {name:12s} size ratio {d['size_ratio']:.2f}, "
+                  f"{d['ns_per_contact']:.1f} ns per contact, "
+                  f"{rows[-1]['rebuilds_per_1000_steps']:.1f} rebuilds/1000", flush=True)
+    write_csv_atomic("polydisperse.csv", rows)
+    m = lambda v, k: statistics.median(x[k] for x in rows if x["variant"] == v)
+    return {
+        "polydisperse_over_monodisperse_cost_per_contact":
+            m("polydisperse", "ns_per_contact") / m("monodisperse", "ns_per_contact"),
+        "polydisperse_over_monodisperse_rebuild_cost":
+            m("polydisperse", "rebuild_ns_per_particle") / m("monodisperse",
+                                                             "rebuild_ns_per_particle"),
+        "polydisperse_size_ratio": m("polydisperse", "size_ratio"),
+        "polydisperse_rebuilds_per_1000_steps": m("polydisperse", "rebuilds_per_1000_steps"),
+        "monodisperse_rebuilds_per_1000_steps": m("monodisperse", "rebuilds_per_1000_steps"),
+    }
+
+
 def med(rows, **key):
     v = [r["ns_per_particle_step"] for r in rows if all(r[k] == x for k, x in key.items())]
     return statistics.median(v) if v else None
@@ -265,6 +345,7 @@ def main():
         summary["sheared_ns_per_particle_step"] = ns
         summary["sheared_over_static_cost"] = ns / med(rows, variant="dry", particles=20000,
                                                        threads=1)
+        summary.update(polydisperse(2))
     git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
                          capture_output=True, text=True).stdout.strip()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
@@ -276,6 +357,9 @@ def main():
         "bed_files_sha256": {b: sha256(os.path.join(BENCH_DIR, b))
                              for b in ("packed_20000.txt", "packed_5000.txt")},
         "sheared_config_sha256": sha256(SHEARED_CONFIG),
+        "pipeline_toml_sha256": sha256(PIPELINE),
+        "settled_beds": {"count": BED_COUNT, "side_m": BED_SIDE_M,
+                         "young_scale": BED_YOUNG_SCALE, "seed": 1, "made_by": "dem make-bed"},
         "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "cpu": cpu,
         "cores": os.cpu_count(),

@@ -4,7 +4,7 @@ use crate::bodies::Body;
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
 use crate::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
-use crate::material::{DampingModel, Material};
+use crate::material::DampingModel;
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
 use crate::timestep::rayleigh_step;
@@ -13,13 +13,22 @@ use crate::Vec3;
 use std::path::Path;
 
 /// A packed bed: spheres and the periodic box extents in x and y.
+#[derive(Debug, Clone)]
 pub struct PackedBed {
     pub spheres: Vec<Sphere>,
     pub lo: Vec3,
     pub hi: Vec3,
+    /// Young's modulus the bed was settled at, as a fraction of granite's (1 for the
+    /// reference bed); the bench runs it at that modulus.
+    pub young_scale: f64,
+    /// Radius whose Rayleigh step sets dt (the reference deck's R = 0.5 mm; a settled bed's
+    /// smallest radius).
+    pub dt_radius_m: f64,
 }
 
-/// Read `x y z r vx vy vz wx wy wz` lines; the header gives `xlo xhi`, `ylo yhi`, `zlo zhi`.
+/// Read `x y z r vx vy vz wx wy wz` lines; the header gives `xlo xhi`, `ylo yhi`, `zlo zhi`;
+/// optional `# young_scale V` and `# dt_radius_m V` lines (written by
+/// [`crate::bench_bed::write_packed`]) default to 1 and the deck's 0.5 mm.
 pub fn read_packed(path: &Path) -> Result<PackedBed> {
     let text = std::fs::read_to_string(path).map_err(|e| DemError::io(path, e))?;
     let bad = |m: String| DemError::Parse {
@@ -51,7 +60,23 @@ pub fn read_packed(path: &Path) -> Result<PackedBed> {
         return Err(bad("header has no `xlo xhi` / `ylo yhi` box".into()));
     }
     let mut spheres = Vec::new();
+    let (mut young_scale, mut dt_radius_m) = (1.0, 0.5e-3);
     for (k, line) in lines.enumerate() {
+        let meta = line.strip_prefix("# ").and_then(|m| m.split_once(' '));
+        if let Some((key @ ("young_scale" | "dt_radius_m"), v)) = meta {
+            let v: f64 = v
+                .trim()
+                .parse()
+                .ok()
+                .filter(|v: &f64| *v > 0.0 && v.is_finite())
+                .ok_or_else(|| bad(format!("line {}: `{key}` needs a positive number", k + 2)))?;
+            *(if key == "young_scale" {
+                &mut young_scale
+            } else {
+                &mut dt_radius_m
+            }) = v;
+            continue;
+        }
         if line.trim().is_empty() || line.starts_with('#') {
             continue;
         }
@@ -76,12 +101,19 @@ pub fn read_packed(path: &Path) -> Result<PackedBed> {
             group: FREE,
         });
     }
-    Ok(PackedBed { spheres, lo, hi })
+    Ok(PackedBed {
+        spheres,
+        lo,
+        hi,
+        young_scale,
+        dt_radius_m,
+    })
 }
 
 /// Build the benchmark simulation: the bed tiled `nx` x `ny` times, granite with e = 0.5,
-/// mu = 0.1, flat wall at z = 0, gravity -9.81 z, skin 0.1 mm, dt = 0.2 x Rayleigh step of
-/// R = 0.5 mm (exactly the deck's formula), `damping` as chosen (LIGGGHTS' map for peer runs),
+/// mu = 0.1 (modulus scaled by the bed's `young_scale`), flat wall at z = 0, gravity -9.81 z,
+/// skin 0.1 mm, dt = 0.2 x Rayleigh step of the bed's `dt_radius_m` (R = 0.5 mm for the
+/// reference: exactly the deck's formula), `damping` as chosen (LIGGGHTS' map for peer runs),
 /// optionally lubricated by a fluid of viscosity `lubrication_pa_s` (h_min = <d>/10, h_max = <d>),
 /// sliding friction `friction` (the deck's 0.1).
 pub fn bench_simulation(
@@ -94,10 +126,7 @@ pub fn bench_simulation(
 ) -> Simulation {
     let l = bed.hi - bed.lo;
     let mut p = Particles::default();
-    let g = Material {
-        friction,
-        ..Material::granite()
-    };
+    let g = crate::bench_bed::bench_material(friction, bed.young_scale);
     for ix in 0..nx {
         for iy in 0..ny {
             for s in &bed.spheres {
@@ -108,12 +137,13 @@ pub fn bench_simulation(
         }
     }
     let zmax = p.pos.iter().map(|x| x.z).fold(0.0, f64::max);
+    let r_max = p.radius.iter().copied().fold(0.0, f64::max);
     let domain = Domain {
         lo: bed.lo,
         hi: Vec3::new(
             bed.lo.x + nx as f64 * l.x,
             bed.lo.y + ny as f64 * l.y,
-            zmax + 0.01,
+            zmax + f64::max(0.01, 4.0 * r_max),
         ),
         periodic: [true, true, false],
     };
@@ -125,7 +155,7 @@ pub fn bench_simulation(
         0,
         Body::new("floor", Vec3::zeros(), None, None),
     );
-    let dt = 0.2 * rayleigh_step(0.5e-3, &g);
+    let dt = 0.2 * rayleigh_step(bed.dt_radius_m, &g);
     let mut sim = Simulation::new(
         p,
         domain,

@@ -14,6 +14,8 @@
 //! - [`output`], [`checkpoint`]: CSV/VTK writers, atomic files, restartable state.
 
 pub mod bench;
+pub mod bench_bed;
+mod block_assembly;
 pub mod bodies;
 pub mod checkpoint;
 pub mod domain;

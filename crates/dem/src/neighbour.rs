@@ -50,44 +50,6 @@ impl PairList {
     }
 }
 
-/// For each particle, the pairs it takes part in, ascending, with bit 31 set when the
-/// particle is the partner (second) of the pair. Used for the deterministic parallel gather.
-#[derive(Debug, Clone, Default)]
-pub struct Incidence {
-    pub start: Vec<u32>,
-    pub entry: Vec<u32>,
-}
-
-pub const SECOND: u32 = 1 << 31;
-
-impl Incidence {
-    pub fn build(pairs: &PairList, n: usize) -> Self {
-        let mut count = vec![0u32; n + 1];
-        for i in 0..n {
-            count[i] += pairs.row(i).len() as u32;
-            for p in pairs.row(i) {
-                count[pairs.partner[p] as usize] += 1;
-            }
-        }
-        let mut start = vec![0u32; n + 1];
-        for i in 0..n {
-            start[i + 1] = start[i] + count[i];
-        }
-        let mut fill = start.clone();
-        let mut entry = vec![0u32; start[n] as usize];
-        for i in 0..n {
-            for p in pairs.row(i) {
-                entry[fill[i] as usize] = p as u32;
-                fill[i] += 1;
-                let j = pairs.partner[p] as usize;
-                entry[fill[j] as usize] = p as u32 | SECOND;
-                fill[j] += 1;
-            }
-        }
-        Incidence { start, entry }
-    }
-}
-
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct NeighbourSearch {
     pub skin: f64,

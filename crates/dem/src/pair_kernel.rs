@@ -7,7 +7,8 @@
 //! (2) branch-free loops over the lanes evaluate Hertz-Mindlin ([`hertz_mindlin`]) and the
 //! lubrication law (split around the logarithm, which stays a scalar libm call so results
 //! match the scalar formula); (3) a scalar pass hands each pair's force and n x F_t, in
-//! list order, to the caller (a scatter on one thread, per-pair slots on several).
+//! list order, to the caller (a scatter; on several threads one per block of particles,
+//! see `block_assembly`).
 //!
 //! The laws are the same functions the walls and the diagnostics call, with the same
 //! arithmetic per pair, so results are bit-identical to evaluating pair by pair (the
@@ -345,13 +346,63 @@ impl LubricationLanes {
     }
 }
 
-/// Evaluate the listed pairs of rows `rows` in list order and advance their history
-/// (`hist[q - base]` is pair q's). `emit(q, i, j, force on i, n x F_t)` is called, in
-/// increasing q, for every pair on which something acts.
-///
-/// `maybe_hist[q - base]` is 0 only where pair q's history is known to be zero (1 after a
-/// rebuild): a pair out of contact then costs a byte read instead of its 24-byte history
-/// (perf: that load was 14 % of the dry step; with lubrication most listed pairs never touch).
+/// Where the kernel reads and writes the tangential histories of the pairs it walks.
+pub(crate) trait Histories {
+    /// Pair q is a contact candidate: its history (which may now become non-zero).
+    fn candidate(&mut self, q: usize) -> Vec3;
+    /// Pair q is out of contact: its history is zero from now on.
+    fn out_of_contact(&mut self, q: usize);
+    /// Pair q's advanced history.
+    fn store(&mut self, q: usize, xi: Vec3);
+}
+
+/// The histories of a run of consecutive pairs, written as they advance: `hist[q - base]`
+/// is pair q's. `maybe_hist[q - base]` is 0 only where pair q's history is known to be zero
+/// (1 after a rebuild): a pair out of contact then costs a byte read instead of its 24-byte
+/// history (perf: that load was 14 % of the dry step; with lubrication most listed pairs
+/// never touch).
+pub(crate) struct OwnHistories<'a> {
+    pub hist: &'a mut [Vec3],
+    pub maybe_hist: &'a mut [u8],
+    pub base: usize,
+}
+
+impl Histories for OwnHistories<'_> {
+    #[inline(always)]
+    fn candidate(&mut self, q: usize) -> Vec3 {
+        self.maybe_hist[q - self.base] = 1;
+        self.hist[q - self.base]
+    }
+    #[inline(always)]
+    fn out_of_contact(&mut self, q: usize) {
+        let flag = &mut self.maybe_hist[q - self.base];
+        if *flag != 0 {
+            clear(&mut self.hist[q - self.base]);
+            *flag = 0;
+        }
+    }
+    #[inline(always)]
+    fn store(&mut self, q: usize, xi: Vec3) {
+        self.hist[q - self.base] = xi;
+    }
+}
+
+/// The whole list's histories, read and never written: a pair evaluated a second time, on
+/// behalf of a partner another thread owns, before the owner advances it.
+pub(crate) struct ReadHistories<'a>(pub &'a [Vec3]);
+
+impl Histories for ReadHistories<'_> {
+    #[inline(always)]
+    fn candidate(&mut self, q: usize) -> Vec3 {
+        self.0[q]
+    }
+    #[inline(always)]
+    fn out_of_contact(&mut self, _: usize) {}
+    #[inline(always)]
+    fn store(&mut self, _: usize, _: Vec3) {}
+}
+
+/// Evaluate the rows `rows` in list order and advance their histories.
 pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
     ctx: &PairCtx,
     pl: &PairList,
@@ -359,6 +410,29 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
     hist: &mut [Vec3],
     maybe_hist: &mut [u8],
     base: usize,
+    emit: E,
+) {
+    let walk = rows.map(|i| (i, pl.row(i)));
+    let mut own = OwnHistories {
+        hist,
+        maybe_hist,
+        base,
+    };
+    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, emit);
+}
+
+/// Evaluate the pairs `walk` yields, as (first particle i, range of its pairs), in order.
+/// `emit(q, i, j, force on i, n x F_t)` is called, in walk order, for every pair on which
+/// something acts.
+pub(crate) fn evaluate_walk<
+    const LUB: bool,
+    H: Histories,
+    E: FnMut(usize, usize, usize, Vec3, Vec3),
+>(
+    ctx: &PairCtx,
+    pl: &PairList,
+    walk: impl Iterator<Item = (usize, std::ops::Range<usize>)>,
+    hist: &mut H,
     mut emit: E,
 ) {
     LANES_OF_THREAD.with_borrow_mut(|lanes| {
@@ -366,25 +440,21 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
         contact.pairs.len = 0;
         lub.pairs.len = 0;
         let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
-        for i in rows {
+        for (i, pairs) in walk {
             let pi = ctx.pos[i];
             let ri = ctx.radius[i];
-            for q in pl.row(i) {
+            for q in pairs {
                 let j = pl.partner[q] as usize;
                 let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
                 let d2 = dx.norm_squared();
                 let rs = ri + ctx.radius[j];
-                let xi = &mut hist[q - base];
                 // A NaN separation is kept in range with lubrication (its forces turn NaN and
                 // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
                 let candidate = d2 < rs * rs;
-                let flag = &mut maybe_hist[q - base];
                 if candidate {
-                    contact.push(ctx, q, i, j, dx, d2, *xi);
-                    *flag = 1;
-                } else if *flag != 0 {
-                    clear(xi);
-                    *flag = 0;
+                    contact.push(ctx, q, i, j, dx, d2, hist.candidate(q));
+                } else {
+                    hist.out_of_contact(q);
                 }
                 // A candidate is always within h_max too, so the contact lanes never fill
                 // before the lubrication lanes.
@@ -403,11 +473,11 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
                     contact.pairs.len == LANES
                 };
                 if full {
-                    flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+                    flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
                 }
             }
         }
-        flush::<LUB, E>(ctx, contact, lub, hist, base, &mut emit);
+        flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
     });
 }
 
@@ -418,18 +488,17 @@ thread_local! {
         std::cell::RefCell::new(Box::default());
 }
 
-fn flush<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
     ctx: &PairCtx,
     contact: &mut ContactLanes,
     lub: &mut LubricationLanes,
-    hist: &mut [Vec3],
-    base: usize,
+    hist: &mut H,
     emit: &mut E,
 ) {
     with_widest_vectors(contact, (ctx.dt, ctx.uniform_law));
     let c = &*contact;
     for k in 0..c.pairs.len {
-        hist[c.pairs.q[k] as usize - base] = get3(&c.hist, k);
+        hist.store(c.pairs.q[k] as usize, get3(&c.hist, k));
     }
     if LUB {
         with_widest_vectors(lub, ctx.lubrication.unwrap());

@@ -6,13 +6,14 @@
 //! writes per-pair results and each particle gathers its pairs in the same order, so the
 //! floating-point sums are identical bit for bit. Reductions (wall forces, energies) use
 //! partial sums over fixed chunks of [`CHUNK`] particles combined in chunk order.
+use crate::block_assembly::Blocks;
 use crate::bodies::RigidGroup;
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
 use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactLaw, ContactState};
 use crate::lubrication::LubricationLaw;
 use crate::material::{DampingModel, Material, PairConstants};
-use crate::neighbour::{Incidence, NeighbourSearch, PairList, CHUNK, SECOND};
+use crate::neighbour::{NeighbourSearch, PairList, CHUNK};
 use crate::pair_kernel::{clear, evaluate_rows, PairCtx, PairParts};
 use crate::particles::{Particles, FREE};
 use crate::walls::{Placed, Wall};
@@ -53,10 +54,8 @@ pub struct Simulation {
 
 #[derive(Debug, Clone, Default)]
 struct Scratch {
-    pair_force: Vec<Vec3>,
-    pair_nxft: Vec<Vec3>,
-    pair_touch: Vec<bool>,
-    incidence: Option<Incidence>,
+    /// The particle blocks of the parallel force assembly, for the current list.
+    blocks: Option<Blocks>,
     /// The contact law of every particle pair when the particles share one material (set
     /// at rebuilds; lets the pair kernel skip per-pair constants).
     uniform_law: Option<ContactLaw>,
@@ -97,7 +96,7 @@ fn reset_force(group: u32, mass: f64, gravity: Vec3) -> (Vec3, Vec3) {
 }
 
 /// Split `v` into consecutive mutable pieces at `bounds` (bounds[0] = 0, last = len).
-fn split_at_bounds<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
+pub(crate) fn split_at_bounds<'a, T>(mut v: &'a mut [T], bounds: &[usize]) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(bounds.len());
     for w in bounds.windows(2) {
         let (a, b) = v.split_at_mut(w[1] - w[0]);
@@ -176,6 +175,13 @@ impl Simulation {
         self.initial_energy_j = self.energy().mechanical_j();
     }
 
+    /// Rebuild the neighbour list now, skin or not (the bench times the search with it;
+    /// the particles are re-sorted, so call [`Simulation::compute_forces`] before stepping
+    /// on from a state that matters).
+    pub fn rebuild_now(&mut self) {
+        self.rebuild_neighbours();
+    }
+
     fn rebuild_neighbours(&mut self) {
         let perm = self
             .neighbours
@@ -194,7 +200,7 @@ impl Simulation {
                 .filter(|&i| self.particles.group[i as usize] == gid)
                 .collect();
         }
-        self.scratch.incidence = None;
+        self.scratch.blocks = None;
         self.scratch.maybe_hist.clear();
         let m = &self.particles.material;
         let nm = self.materials.len();
@@ -488,81 +494,35 @@ impl Simulation {
         flags
     }
 
+    /// Pair forces on several threads (`block_assembly`: bit-identical to one thread).
     fn pair_forces_parallel<const LUB: bool>(&mut self, dt: f64) {
         let n = self.particles.len();
-        let np = self.pairs.len();
-        if self.scratch.incidence.is_none() {
-            self.scratch.incidence = Some(Incidence::build(&self.pairs, n));
-        }
-        let s = &mut self.scratch;
-        s.pair_force.resize(np, Vec3::zeros());
-        s.pair_nxft.resize(np, Vec3::zeros());
-        s.pair_touch.resize(np, false);
-        let nchunks = n.div_ceil(CHUNK);
-        let bounds: Vec<usize> = (0..=nchunks)
-            .map(|c| self.pairs.row_start[(c * CHUNK).min(n)] as usize)
-            .collect();
+        // Blocks of fewer particles would be mostly cross pairs (each evaluated twice).
+        let nblocks = rayon::current_num_threads().min(n / 128).max(1);
+        let mut blocks = match self.scratch.blocks.take() {
+            Some(b) if b.count() == nblocks => b,
+            _ => Blocks::new(&self.pairs, n, nblocks),
+        };
+        let mut force = std::mem::take(&mut self.particles.force);
+        let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pairs.hist);
-        let mut pf = std::mem::take(&mut self.scratch.pair_force);
-        let mut pt = std::mem::take(&mut self.scratch.pair_nxft);
-        let mut touch = std::mem::take(&mut self.scratch.pair_touch);
         let mut maybe_hist = self.take_maybe_hist();
         {
             let ctx = self.pair_ctx(dt);
-            let pl = &self.pairs;
-            split_at_bounds(&mut hist, &bounds)
-                .into_par_iter()
-                .zip(split_at_bounds(&mut maybe_hist, &bounds))
-                .zip(split_at_bounds(&mut pf, &bounds))
-                .zip(split_at_bounds(&mut pt, &bounds))
-                .zip(split_at_bounds(&mut touch, &bounds))
-                .enumerate()
-                .for_each(|(c, ((((hs, ms), fs), ts), us))| {
-                    let base = bounds[c];
-                    us.fill(false);
-                    let rows = c * CHUNK..((c + 1) * CHUNK).min(n);
-                    evaluate_rows::<LUB, _>(&ctx, pl, rows, hs, ms, base, |q, _, _, f, nxft| {
-                        fs[q - base] = f;
-                        ts[q - base] = nxft;
-                        us[q - base] = true;
-                    });
-                });
+            blocks.assemble::<LUB>(
+                &ctx,
+                &self.pairs,
+                &mut hist,
+                &mut maybe_hist,
+                &mut force,
+                &mut torque,
+            );
         }
-        self.scratch.maybe_hist = maybe_hist;
-        {
-            let inc = self.scratch.incidence.as_ref().unwrap();
-            let p = &mut self.particles;
-            let radius = &p.radius;
-            p.force
-                .par_chunks_mut(CHUNK)
-                .zip(p.torque.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(|(c, (fc, tc))| {
-                    for k in 0..fc.len() {
-                        let m = c * CHUNK + k;
-                        let rm = radius[m];
-                        let (mut f, mut t) = (fc[k], tc[k]);
-                        for &e in &inc.entry[inc.start[m] as usize..inc.start[m + 1] as usize] {
-                            let q = (e & !SECOND) as usize;
-                            if !touch[q] {
-                                continue;
-                            }
-                            if e & SECOND == 0 {
-                                f += pf[q];
-                            } else {
-                                f -= pf[q];
-                            }
-                            t += rm * pt[q];
-                        }
-                        fc[k] = f;
-                        tc[k] = t;
-                    }
-                });
-        }
+        self.particles.force = force;
+        self.particles.torque = torque;
         self.pairs.hist = hist;
-        self.scratch.pair_force = pf;
-        self.scratch.pair_nxft = pt;
-        self.scratch.pair_touch = touch;
+        self.scratch.maybe_hist = maybe_hist;
+        self.scratch.blocks = Some(blocks);
     }
 
     #[inline(never)]

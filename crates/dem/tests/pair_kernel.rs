@@ -3,7 +3,9 @@
 //! periodic box (several neighbour-grid levels, image shifts), random velocities, spins and
 //! tangential histories (sticking and sliding contacts, rotated histories), one or two
 //! materials (uniform and per-lane law constants, a frictionless pair type), both damping
-//! maps, dry and lubricated, on one thread (scatter) and two (per-pair slots + gather).
+//! maps, dry and lubricated, on one thread (scatter) and two or three (particle blocks with
+//! cross pairs evaluated twice, `block_assembly`); and several steps on 1, 2 and 3 threads
+//! (histories advancing) bit-identical.
 mod common;
 use common::granite;
 use dem::domain::Domain;
@@ -106,7 +108,7 @@ fn block_kernel_equals_pair_by_pair_bit_for_bit() {
     for materials in [1, 2] {
         for damping in [DampingModel::TsujiClamped, DampingModel::Liggghts] {
             for lubricated in [false, true] {
-                for threads in [1, 2] {
+                for threads in [1, 2, 3] {
                     let mut sim = scene(materials, damping, lubricated, 11);
                     let (contacts, _) = sim.contact_counts();
                     assert!(contacts > 1000, "scene too loose: {contacts} contacts");
@@ -135,5 +137,47 @@ fn block_kernel_equals_pair_by_pair_bit_for_bit() {
             }
         }
     }
-    assert_eq!(checked, 16);
+    assert_eq!(checked, 24);
+}
+
+fn state_bits(sim: &Simulation) -> Vec<Vec<[u64; 3]>> {
+    let p = &sim.particles;
+    vec![
+        bits(&p.pos),
+        bits(&p.vel),
+        bits(&p.omega),
+        bits(&p.force),
+        bits(&p.torque),
+        bits(&sim.pairs.hist),
+    ]
+}
+
+#[test]
+fn steps_on_one_two_and_three_threads_are_bit_identical() {
+    for lubricated in [false, true] {
+        let mut states = Vec::new();
+        for threads in [1, 2, 3] {
+            let mut sim = scene(2, DampingModel::TsujiClamped, lubricated, 5);
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                for _ in 0..20 {
+                    sim.step().unwrap();
+                }
+            });
+            let moving = sim.pairs.hist.iter().filter(|x| x.norm() > 0.0).count();
+            assert!(moving > 100, "too few histories advance: {moving}");
+            states.push(state_bits(&sim));
+        }
+        assert!(
+            states[1] == states[0],
+            "lubricated {lubricated}: 2 threads differ"
+        );
+        assert!(
+            states[2] == states[0],
+            "lubricated {lubricated}: 3 threads differ"
+        );
+    }
 }

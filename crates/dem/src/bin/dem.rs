@@ -57,6 +57,35 @@ enum Cmd {
         /// what a frictionless scene costs).
         #[arg(long, default_value_t = 0.1)]
         friction: f64,
+        /// After the timed steps, time this many forced neighbour rebuilds (the search
+        /// cost, which a static bed never pays while timed).
+        #[arg(long, default_value_t = 0)]
+        rebuilds: u32,
+    },
+    /// Pour spheres of a size distribution into a periodic box, settle them under gravity
+    /// and write the bed in the reference format (for `dem bench --from`).
+    MakeBed {
+        /// Size distribution as JSON, e.g. {"distribution":"uniform","min_m":2e-3,"max_m":4e-3}
+        /// or {"distribution":"classes","diameters_m":[[..,..]],"number_fraction":[..]}.
+        #[arg(long)]
+        sizes_json: String,
+        #[arg(long, default_value_t = 20000)]
+        count: usize,
+        /// Side of the square periodic box, m.
+        #[arg(long)]
+        side_m: f64,
+        /// Young's modulus as a fraction of granite's (the bed is benched at it).
+        #[arg(long, default_value_t = 1e-3)]
+        young_scale: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Settled when the mean speed, 500 steps after a quench, is below this.
+        #[arg(long, default_value_t = 1e-3)]
+        rest_speed_m_s: f64,
+        #[arg(long, default_value_t = 400_000)]
+        max_steps: u64,
+        #[arg(long)]
+        out: PathBuf,
     },
 }
 
@@ -111,6 +140,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             damping,
             lubrication_pa_s,
             friction,
+            rebuilds,
         } => {
             if !(0.0..=10.0).contains(&friction) {
                 anyhow::bail!("--friction must be in [0, 10], got {friction}");
@@ -140,6 +170,21 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             let n = sim.particles.len();
             let wall_fz: f64 = sim.walls.iter().map(|w| w.body.force.z).sum();
             let weight: f64 = sim.particles.mass.iter().sum::<f64>() * 9.81;
+            let checksum = sim.state_checksum();
+            let (fast, max_speed) = (0..n)
+                .map(|i| (i, sim.particles.vel[i].norm()))
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            let (r_min, r_max) = sim
+                .particles
+                .radius
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+            // Forced rebuilds come after the checksum: they reorder the particles.
+            let t1 = Instant::now();
+            for _ in 0..rebuilds {
+                sim.rebuild_now();
+            }
+            let rebuild_s = t1.elapsed().as_secs_f64() / rebuilds.max(1) as f64;
             println!(
                 "{}",
                 serde_json::json!({
@@ -157,12 +202,60 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     "bed_weight_n": weight,
                     "neighbour_pairs": sim.pairs.len(),
                     "neighbour_rebuilds": sim.neighbours.rebuilds - rebuilds0,
+                    "ns_per_contact": wall_s * 1e9
+                        / (steps as f64 * (pairs + wall_contacts).max(1) as f64),
+                    "size_ratio": r_max / r_min,
+                    "max_speed_m_s": max_speed,
+                    "fastest_particle": {"z_m": sim.particles.pos[fast].z, "radius_m": sim.particles.radius[fast]},
+                    "young_scale": bed.young_scale,
+                    "rebuild_s": if rebuilds > 0 { Some(rebuild_s) } else { None },
                     "peak_rss_bytes": dem::bench::peak_rss_bytes(),
-                    "state_checksum": sim.state_checksum(),
+                    "state_checksum": checksum,
                     "bed_file": path.display().to_string(),
                     "lubrication_pa_s": lubrication_pa_s,
                     "friction": friction,
                 })
+            );
+        }
+        Cmd::MakeBed {
+            sizes_json,
+            count,
+            side_m,
+            young_scale,
+            seed,
+            rest_speed_m_s,
+            max_steps,
+            out,
+        } => {
+            let sizes: dem::packing::SizeDistribution = serde_json::from_str(&sizes_json)
+                .map_err(|e| anyhow::anyhow!("--sizes-json: {e}"))?;
+            let spec = dem::bench_bed::BedSpec {
+                sizes,
+                count,
+                side_m,
+                young_scale,
+                seed,
+                rest_speed_m_s,
+                max_steps,
+            };
+            let t0 = Instant::now();
+            let (bed, report) = dem::bench_bed::settle_bed(&spec, |step, mean, max| {
+                if step % 5_000 == 0 {
+                    eprintln!(
+                        "dem make-bed: step {step}, mean speed {mean:.2e} m/s, fastest {max:.2e} m/s"
+                    );
+                }
+            })?;
+            let provenance = format!(
+                "made by: {} make-bed; seed {seed}; count {count}; side_m {side_m}; \
+                 rest_speed_m_s {rest_speed_m_s}\nsizes {sizes_json}\nsettle {}",
+                dem::CODE_VERSION,
+                serde_json::to_string(&report)?
+            );
+            dem::bench_bed::write_packed(&bed, &out, &provenance)?;
+            println!(
+                "{}",
+                serde_json::json!({"out": out.display().to_string(), "wall_s": t0.elapsed().as_secs_f64(), "settle": report})
             );
         }
     }

@@ -1,0 +1,160 @@
+//! Pair forces on several threads, bit-identical to one thread.
+//!
+//! The particles (in Morton order after each rebuild, so a block is a compact region) are
+//! cut into contiguous blocks, one per thread. Block b owns its particles' forces and
+//! torques and the list rows of its particles, hence those pairs' histories. A pair whose
+//! partner lies in another block is a *cross* pair: the owner of its row evaluates it
+//! (advancing the history) and adds the force to its own particle only; the partner's block
+//! evaluates it a second time, read-only, from the history as it stood at the start of the
+//! step (the first phase, before any block advances a history), and adds the reaction to
+//! the partner. The evaluation is deterministic, so both blocks see the same numbers.
+//!
+//! Bit-identity: on one thread each particle's force sums its pairs in increasing list
+//! index q. A particle of block b receives, in that order, the cross pairs from earlier
+//! blocks (q below b's rows), the pairs of b's rows, then the cross pairs from later blocks;
+//! block b adds them in exactly that order, so every sum is the same for any block count.
+//!
+//! Why not per-pair force slots gathered per particle (the previous scheme): writing 49
+//! bytes per pair and reading them back through an incidence list cost about as much as
+//! evaluating the pairs (measured 1.08x on two threads at 20,000 spheres); here the extra
+//! work is the cross pairs, a few percent of the list.
+use crate::neighbour::PairList;
+use crate::pair_kernel::{evaluate_rows, evaluate_walk, PairCtx, ReadHistories};
+use crate::simulation::split_at_bounds;
+use crate::Vec3;
+use rayon::prelude::*;
+
+/// A partition of the particles into blocks and the cross pairs each block re-evaluates.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Blocks {
+    /// Block b holds particles `bounds[b]..bounds[b + 1]`.
+    bounds: Vec<usize>,
+    /// Per block, the cross pairs (i, q) whose partner lies in the block, increasing q.
+    cross: Vec<Vec<(u32, u32)>>,
+    /// Per block, the reactions of its cross pairs this step (reused between steps).
+    stash: Vec<Vec<Reaction>>,
+}
+
+/// What a cross pair adds to the partner j: minus `force`, and `radius_j * nxft`.
+#[derive(Debug, Clone, Copy)]
+struct Reaction {
+    q: u32,
+    j: u32,
+    force: Vec3,
+    nxft: Vec3,
+}
+
+impl Blocks {
+    /// `nblocks` blocks of about equal pair counts (the evaluation's cost).
+    pub fn new(pl: &PairList, n: usize, nblocks: usize) -> Self {
+        let np = pl.len();
+        let mut bounds: Vec<usize> = (0..=nblocks)
+            .map(|b| {
+                let target = (np * b / nblocks) as u32;
+                pl.row_start[..n].partition_point(|&s| s < target)
+            })
+            .collect();
+        bounds[0] = 0;
+        bounds[nblocks] = n;
+        let mut cross = vec![Vec::new(); nblocks];
+        for b in 0..nblocks {
+            for i in bounds[b]..bounds[b + 1] {
+                for q in pl.row(i) {
+                    let j = pl.partner[q] as usize;
+                    if !(bounds[b]..bounds[b + 1]).contains(&j) {
+                        let bj = bounds.partition_point(|&s| s <= j) - 1;
+                        cross[bj].push((i as u32, q as u32));
+                    }
+                }
+            }
+        }
+        Blocks {
+            bounds,
+            cross,
+            stash: vec![Vec::new(); nblocks],
+        }
+    }
+
+    pub fn count(&self) -> usize {
+        self.cross.len()
+    }
+
+    /// Add every listed pair's force and torque (`force`, `torque` hold the rest already)
+    /// and advance the histories, as [`evaluate_rows`] over all rows on one thread would.
+    #[allow(clippy::too_many_arguments)]
+    pub fn assemble<const LUB: bool>(
+        &mut self,
+        ctx: &PairCtx,
+        pl: &PairList,
+        hist: &mut [Vec3],
+        maybe_hist: &mut [u8],
+        force: &mut [Vec3],
+        torque: &mut [Vec3],
+    ) {
+        // Phase 1: the cross pairs, read-only, from the histories at the start of the step.
+        {
+            let read = &*hist;
+            self.stash
+                .par_iter_mut()
+                .zip(&self.cross)
+                .for_each(|(stash, cross)| {
+                    stash.clear();
+                    let walk = cross
+                        .iter()
+                        .map(|&(i, q)| (i as usize, q as usize..q as usize + 1));
+                    let mut h = ReadHistories(read);
+                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, |q, _, j, f, nxft| {
+                        stash.push(Reaction {
+                            q: q as u32,
+                            j: j as u32,
+                            force: f,
+                            nxft,
+                        })
+                    });
+                });
+        }
+        // Phase 2: each block's rows, writing their histories, then the reactions in order.
+        let bounds = &self.bounds;
+        let pair_bounds: Vec<usize> = bounds.iter().map(|&i| pl.row_start[i] as usize).collect();
+        let radius = ctx.radius;
+        split_at_bounds(force, bounds)
+            .into_par_iter()
+            .zip(split_at_bounds(torque, bounds))
+            .zip(split_at_bounds(hist, &pair_bounds))
+            .zip(split_at_bounds(maybe_hist, &pair_bounds))
+            .zip(&self.stash)
+            .enumerate()
+            .for_each(|(b, ((((fb, tb), hb), mb), stash))| {
+                let (lo, hi) = (bounds[b], bounds[b + 1]);
+                let react = |fb: &mut [Vec3], tb: &mut [Vec3], r: &Reaction| {
+                    let j = r.j as usize;
+                    fb[j - lo] -= r.force;
+                    tb[j - lo] += radius[j] * r.nxft;
+                };
+                let first_own = pair_bounds[b] as u32;
+                let split = stash.partition_point(|r| r.q < first_own);
+                for r in &stash[..split] {
+                    react(fb, tb, r);
+                }
+                evaluate_rows::<LUB, _>(
+                    ctx,
+                    pl,
+                    lo..hi,
+                    hb,
+                    mb,
+                    pair_bounds[b],
+                    |_, i, j, f, nxft| {
+                        fb[i - lo] += f;
+                        tb[i - lo] += radius[i] * nxft;
+                        if (lo..hi).contains(&j) {
+                            fb[j - lo] -= f;
+                            tb[j - lo] += radius[j] * nxft;
+                        }
+                    },
+                );
+                for r in &stash[split..] {
+                    react(fb, tb, r);
+                }
+            });
+    }
+}
