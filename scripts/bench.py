@@ -215,7 +215,9 @@ def polydisperse(repeats):
     """Issue 8's size-ratio target: a bed of the compactor gradation against a monodisperse
     bed of its number-mean diameter, both poured and settled the same way (same count, box,
     modulus, seed), benched alternately. Cost per contact (sphere-sphere + wall) and the
-    cost of a forced neighbour rebuild per particle."""
+    cost of a forced neighbour rebuild per particle. The beds still creep (spheres roll
+    down their cages; nothing resists rolling), so the timed steps include rebuilds, as
+    rows' rebuilds_per_1000_steps say: the search is part of what is measured."""
     sizes, mean_d = coarse_gradation()
     beds = {"polydisperse": make_bed("polydisperse", sizes),
             "monodisperse": make_bed("monodisperse", {"distribution": "uniform",
@@ -240,6 +242,10 @@ def polydisperse(repeats):
                   f"{d['ns_per_contact']:.1f} ns per contact, "
                   f"{rows[-1]['rebuilds_per_1000_steps']:.1f} rebuilds/1000", flush=True)
     write_csv_atomic("polydisperse.csv", rows)
+    return rows
+
+
+def poly_summary(rows):
     m = lambda v, k: statistics.median(x[k] for x in rows if x["variant"] == v)
     return {
         "polydisperse_over_monodisperse_cost_per_contact":
@@ -286,7 +292,7 @@ def summarise(rows):
     return out
 
 
-def plot(rows, summary, peer_summary, footer):
+def plot(rows, summary, peer_summary, footer, poly_rows):
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -294,7 +300,7 @@ def plot(rows, summary, peer_summary, footer):
     except ImportError:
         print("matplotlib not installed (python3 -m pip install matplotlib): no PNG")
         return False
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, b, c) = plt.subplots(1, 3, figsize=(15, 4.2))
     for threads, marker in [(1, "o"), (2, "s")]:
         pts = sorted({r["particles"] for r in rows if r["variant"] == "dry"
                       and r["threads"] == threads})
@@ -317,6 +323,16 @@ def plot(rows, summary, peer_summary, footer):
     b.set_ylabel("cost per particle-step / dry")
     b.set_title("Scene-dependent work, 20,000 spheres, 1 thread")
     b.legend(fontsize=8)
+    if poly_rows:
+        ps = poly_summary(poly_rows)
+        c.bar(["per contact\n(timed steps)", "per particle\n(one rebuild)"],
+              [ps["polydisperse_over_monodisperse_cost_per_contact"],
+               ps["polydisperse_over_monodisperse_rebuild_cost"]], color=["C0", "C4"])
+        c.axhline(1.0, color="0.5", lw=0.8)
+        c.axhline(1.5, color="C3", ls="--", label="issue 8: <= 1.5x")
+        c.set_ylabel("compactor gradation / monodisperse")
+        c.set_title(f"Size ratio {ps['polydisperse_size_ratio']:.1f}, 20,000 spheres, 1 thread")
+        c.legend(fontsize=8)
     fig.text(0.01, 0.005, footer, fontsize=6, color="0.4")
     fig.tight_layout(rect=(0, 0.03, 1, 1))
     tmp = os.path.join(OUT, "bench.part.png")
@@ -345,7 +361,10 @@ def main():
         summary["sheared_ns_per_particle_step"] = ns
         summary["sheared_over_static_cost"] = ns / med(rows, variant="dry", particles=20000,
                                                        threads=1)
-        summary.update(polydisperse(2))
+        poly_rows = polydisperse(2)
+        summary.update(poly_summary(poly_rows))
+    else:
+        poly_rows = []
     git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
                          capture_output=True, text=True).stdout.strip()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
@@ -369,7 +388,7 @@ def main():
         "summary": summary,
     }
     footer = f"dem {git}, {prov['date_utc']}, {cpu}; scripts/bench.py (results/bench/)"
-    prov["png"] = plot(rows, summary, peer_summary, footer)
+    prov["png"] = plot(rows, summary, peer_summary, footer, poly_rows)
     write_atomic(os.path.join(OUT, "provenance.json"), json.dumps(prov, indent=2) + "\n")
     print(json.dumps({"peer": peer_summary, "summary": summary}, indent=2))
 
