@@ -27,6 +27,12 @@ use crate::Vec3;
 /// lanes (~30 KiB) stay in L1.
 pub const LANES: usize = 64;
 const NO_CONTACT: u8 = u8::MAX;
+/// With lubrication the list is ~5x longer than the contacts and its histories (10 MB at
+/// 20,000 spheres) leave the cache: the sparse reads of the candidates' histories stalled
+/// (perf: 38 % of the pair walk). Prefetching 16 pairs ahead: +15-19 % on the lubricated
+/// bench (interleaved runs); the dry list's histories stay cached, prefetching them gained
+/// nothing measurable, nor did prefetching the partners' particle data or k_n.
+const PREFETCH_AHEAD: usize = 16;
 
 /// One value per lane. A newtype only so the lane structs can derive `Default` (arrays
 /// longer than 32 do not); it reads and slices as the array.
@@ -354,6 +360,9 @@ pub(crate) trait Histories {
     fn out_of_contact(&mut self, q: usize);
     /// Pair q's advanced history.
     fn store(&mut self, q: usize, xi: Vec3);
+    /// Hint that pair q's history will be read soon.
+    #[inline(always)]
+    fn prefetch(&self, _q: usize) {}
 }
 
 /// The histories of a run of consecutive pairs, written as they advance: `hist[q - base]`
@@ -385,6 +394,12 @@ impl Histories for OwnHistories<'_> {
     fn store(&mut self, q: usize, xi: Vec3) {
         self.hist[q - self.base] = xi;
     }
+    #[inline(always)]
+    fn prefetch(&self, q: usize) {
+        if let Some(x) = self.hist.get(q.wrapping_sub(self.base)) {
+            prefetch(x);
+        }
+    }
 }
 
 /// The whole list's histories, read and never written: a pair evaluated a second time, on
@@ -400,6 +415,20 @@ impl Histories for ReadHistories<'_> {
     fn out_of_contact(&mut self, _: usize) {}
     #[inline(always)]
     fn store(&mut self, _: usize, _: Vec3) {}
+}
+
+/// Ask the cache for `x` ahead of its use (no effect on results; a no-op off x86-64).
+#[inline(always)]
+fn prefetch<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch reads nothing into the program and cannot fault; `x` is a reference.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+            x as *const T as *const i8,
+        )
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
 }
 
 /// Evaluate the rows `rows` in list order and advance their histories.
@@ -444,6 +473,9 @@ pub(crate) fn evaluate_walk<
             let pi = ctx.pos[i];
             let ri = ctx.radius[i];
             for q in pairs {
+                if LUB {
+                    hist.prefetch(q + PREFETCH_AHEAD);
+                }
                 let j = pl.partner[q] as usize;
                 let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
                 let d2 = dx.norm_squared();
