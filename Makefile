@@ -82,7 +82,8 @@ lint: ## rustfmt check and clippy with warnings as errors
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
-COST_PRESETS := n500_s05 n500_s1 n500_s2 n1000_s05 n1000_s1 n1000_s2 n2000_s05 n2000_s1 n2000_s2 n4000_s05 n4000_s1 n4000_s2 n4000_s4
+COST_PRESETS := n500_s05 n500_s1 n500_s2 n1000_s05 n1000_s1 n1000_s2 n2000_s05 n2000_s1 n2000_s2 n4000_s05 n4000_s1 n4000_s2 n4000_s4 \
+  n1000_s1_k3e3 n1000_s1_k3e4 n1000_s1_dt01 n1000_s1_dt04
 VAL := $(RESULTS)/validation
 
 validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, error vs cost, fit; compactor sensitivity) into results/validation/ (~2 h)
@@ -99,11 +100,12 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	  mv $(VAL)/fine_fit/show.txt.part $(VAL)/fine_fit/show.txt
 	python3 scripts/fine_validation_report.py $(VAL)
 	$(MAKE) validate-coarse
+	python3 scripts/error_vs_time.py $(VAL)
 
 validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~80 min) into results/validation/coarse_sensitivity/
 	scripts/validate_coarse.sh
 
-bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~10 min; writes results/bench/)
+bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~6 min, +7 once for the polydisperse beds; writes results/bench/)
 	python3 scripts/bench.py --repeats 3
 
 clean: ## Remove build products (results/ are kept)

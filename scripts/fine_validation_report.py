@@ -179,15 +179,18 @@ if cost:
         L.append("(shared with other work while it ran: wall times are indicative).\n")
         L.append("The slip control leaves each cell at a slightly different K, so the shift is also given for mu_eff / Eq. 8")
         L.append("(Table 2) at each point's own measured K, which removes the K difference to first order.\n")
-        L.append("| particles | measure strain | K | mu_eff | shift vs reference | shift of mu_eff / Eq. 8 | shift / combined se | phi | steady | particle-steps | wall s |")
-        L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        L.append("| particles | measure strain | other lever | K | mu_eff | shift vs reference | shift of mu_eff / Eq. 8 | shift / combined se | phi | steady | particle-steps | wall s |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
         qr = mr / mu_eq8(f(ref, "k_number"))
         for r in sorted(cost, key=lambda r: (int(r["particles"]), f(r, "strain"))):
             mu, se = f(r, "mu_eff"), f(r, "mu_eff_stderr")
             comb = math.hypot(se, sr) if r is not ref else float("nan")
             ps = int(r["particles"]) * int(r["steps"])
             q = mu / mu_eq8(f(r, "k_number"))
-            L.append(f"| {r['particles']} | {r['preset'].split('_s')[1].replace('05','0.5')} | {f(r,'k_number'):.3e} | {mu:.4f} +- {se:.4f} | {100*(mu/mr-1):+.1f} % | {100*(q/qr-1):+.1f} % | "
+            strain, _, lever = r["preset"].split("_s", 1)[1].partition("_")
+            lever = {"": "-", "k3e3": "E/sigma 3e3", "k3e4": "E/sigma 3e4", "dt01": "dt safety 0.1",
+                     "dt04": "dt safety 0.4"}.get(lever, lever)
+            L.append(f"| {r['particles']} | {strain.replace('05','0.5')} | {lever} | {f(r,'k_number'):.3e} | {mu:.4f} +- {se:.4f} | {100*(mu/mr-1):+.1f} % | {100*(q/qr-1):+.1f} % | "
                      f"{(q-qr)*mu_eq8(f(r,'k_number'))/comb if comb==comb else float('nan'):+.1f} | {f(r,'phi'):.4f} | {r['steady']} | {ps:.2e} | {f(r,'wall_s'):.0f} |")
         L.append("")
 

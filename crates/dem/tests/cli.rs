@@ -205,3 +205,59 @@ fn bench_prints_the_required_json_fields() {
     let c = v["contacts_per_particle"].as_f64().unwrap();
     assert!((4.5..5.6).contains(&c), "contacts per particle {c}");
 }
+
+#[test]
+fn make_bed_writes_a_bed_that_bench_runs_at_its_modulus_and_refuses_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bed = tmp.path().join("bed.txt");
+    let sizes = r#"{"distribution":"uniform","min_m":2e-3,"max_m":6e-3}"#;
+    let o = dem()
+        .args(["--threads", "1", "make-bed", "--sizes-json", sizes])
+        .args(["--count", "150", "--side-m", "0.03", "--out"])
+        .arg(&bed)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&bed).unwrap();
+    assert!(text.contains("# young_scale 0.001"), "no modulus record");
+    let o = dem()
+        .args(["--threads", "1", "bench", "--steps", "50", "--warmup", "5"])
+        .args(["--rebuilds", "2", "--from"])
+        .arg(&bed)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["particles"], 150);
+    assert_eq!(v["young_scale"], 1e-3);
+    // A settled bed benched at its own modulus does not blow up: every sphere stays slow
+    // (the pour itself reaches ~0.5 m/s; a bed run at the wrong modulus jumps far above).
+    assert!(v["max_speed_m_s"].as_f64().unwrap() < 0.1, "{v}");
+    assert!(v["rebuild_s"].as_f64().unwrap() > 0.0);
+    let size_ratio = v["size_ratio"].as_f64().unwrap();
+    assert!((1.5..=3.0).contains(&size_ratio), "size ratio {size_ratio}");
+    // Bad input: named, non-zero exit, nothing written.
+    for (args, field) in [
+        (vec!["--sizes-json", "{bad"], "--sizes-json"),
+        (vec!["--sizes-json", sizes, "--count", "1"], "count"),
+        (
+            vec!["--sizes-json", sizes, "--young-scale", "2"],
+            "young_scale",
+        ),
+    ] {
+        let out = tmp.path().join("refused.txt");
+        let o = dem()
+            .arg("make-bed")
+            .args(&args)
+            .args(["--side-m", "0.03", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(field),
+            "{args:?}: {err}"
+        );
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
