@@ -4,7 +4,7 @@ use crate::bodies::Body;
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
 use crate::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
-use crate::material::DampingModel;
+use crate::material::{DampingModel, Material};
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
 use crate::timestep::rayleigh_step;
@@ -147,27 +147,8 @@ pub fn bench_simulation(
         ),
         periodic: [true, true, false],
     };
-    let floor = Wall::new(
-        Shape::Plane {
-            point: Vec3::zeros(),
-            normal: Vec3::z(),
-        },
-        0,
-        Body::new("floor", Vec3::zeros(), None, None),
-    );
     let dt = 0.2 * rayleigh_step(bed.dt_radius_m, &g);
-    let mut sim = Simulation::new(
-        p,
-        domain,
-        vec![g],
-        damping,
-        vec![floor],
-        vec![],
-        Vec3::new(0.0, 0.0, -9.81),
-        dt,
-        1e-4,
-        100.0,
-    );
+    let mut sim = on_floor(p, domain, g, damping, dt);
     if let Some(eta) = lubrication_pa_s {
         let d = sim.particles.mean_diameter();
         sim.set_lubrication(LubricationLaw {
@@ -179,6 +160,37 @@ pub fn bench_simulation(
     }
     sim.initialize();
     sim
+}
+
+/// The bench's scene around `particles`: one material, a flat floor at z = 0, gravity
+/// -9.81 z, skin 0.1 mm (the reference deck's), speed guard 100 m/s.
+pub(crate) fn on_floor(
+    particles: Particles,
+    domain: Domain,
+    material: Material,
+    damping: DampingModel,
+    dt: f64,
+) -> Simulation {
+    let floor = Wall::new(
+        Shape::Plane {
+            point: Vec3::zeros(),
+            normal: Vec3::z(),
+        },
+        0,
+        Body::new("floor", Vec3::zeros(), None, None),
+    );
+    Simulation::new(
+        particles,
+        domain,
+        vec![material],
+        damping,
+        vec![floor],
+        vec![],
+        Vec3::new(0.0, 0.0, -9.81),
+        dt,
+        1e-4,
+        100.0,
+    )
 }
 
 /// Peak resident set size of this process (VmHWM), bytes.

@@ -10,15 +10,12 @@
 //! blast. Cost per step does not depend on the modulus (no branch does), only on the pair
 //! counts, which the bench reports.
 use crate::bench::PackedBed;
-use crate::bodies::Body;
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
 use crate::material::{DampingModel, Material};
 use crate::packing::{random_packing, SizeDistribution};
 use crate::particles::{Particles, Sphere, FREE};
-use crate::simulation::Simulation;
 use crate::timestep::rayleigh_step;
-use crate::walls::{Shape, Wall};
 use crate::Vec3;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -145,26 +142,7 @@ pub fn settle_bed(
     }
     let r_min = p.radius.iter().copied().fold(f64::INFINITY, f64::min);
     let dt = 0.2 * rayleigh_step(r_min, &m);
-    let floor = Wall::new(
-        Shape::Plane {
-            point: Vec3::zeros(),
-            normal: Vec3::z(),
-        },
-        0,
-        Body::new("floor", Vec3::zeros(), None, None),
-    );
-    let mut sim = Simulation::new(
-        p,
-        domain,
-        vec![m],
-        DampingModel::Liggghts,
-        vec![floor],
-        vec![],
-        Vec3::new(0.0, 0.0, -9.81),
-        dt,
-        1e-4,
-        100.0,
-    );
+    let mut sim = crate::bench::on_floor(p, domain, m, DampingModel::Liggghts, dt);
     sim.initialize();
     let total_mass: f64 = sim.particles.mass.iter().sum();
     // Why a mean speed and not "no sphere moves half the skin while benched": spheres
@@ -287,9 +265,8 @@ pub fn write_packed(bed: &PackedBed, path: &Path, provenance: &str) -> Result<()
 mod tests {
     use super::*;
 
-    #[test]
-    fn a_small_polydisperse_bed_settles_and_round_trips() {
-        let spec = BedSpec {
+    fn small_spec(max_steps: u64) -> BedSpec {
+        BedSpec {
             sizes: SizeDistribution::Uniform {
                 min_m: 2e-3,
                 max_m: 6e-3,
@@ -299,8 +276,13 @@ mod tests {
             young_scale: 1e-3,
             seed: 3,
             rest_speed_m_s: 1e-3,
-            max_steps: 200_000,
-        };
+            max_steps,
+        }
+    }
+
+    #[test]
+    fn a_small_polydisperse_bed_settles_and_round_trips() {
+        let spec = small_spec(200_000);
         let (bed, rep) = settle_bed(&spec, |_, _, _| {}).unwrap();
         assert_eq!(bed.spheres.len(), 60);
         // Settled: static by the criterion, and well below the loose column.
@@ -326,18 +308,7 @@ mod tests {
 
     #[test]
     fn bad_specs_name_the_field() {
-        let ok = BedSpec {
-            sizes: SizeDistribution::Uniform {
-                min_m: 2e-3,
-                max_m: 6e-3,
-            },
-            count: 60,
-            side_m: 0.03,
-            young_scale: 1e-3,
-            seed: 3,
-            rest_speed_m_s: 1e-3,
-            max_steps: 10,
-        };
+        let ok = small_spec(10);
         for (spec, field) in [
             (
                 BedSpec {
