@@ -5,8 +5,10 @@ For each preset: the gnp_0.0 curve against `base`'s: the phi_coarse and %Gmm dif
 the last gyration, the compaction slope (per decade of N, with its standard error from
 summary.csv), and the measured regime (inertial number, overlap, lubrication/contact force
 ratio). Next to it, the binder effect: base's gnp_6.0 minus gnp_0.0 (Table 3's extremes).
-Usage: coarse_sensitivity_report.py OUT base PRESET... Writes OUT/report.md and
-OUT/report.csv. Standard library only.
+A preset run under another model version than base's (provenance `model_version`: the
+engine or the compactor changed its numbers since) is not compared; it is listed as
+stale, to be rerun. Usage: coarse_sensitivity_report.py OUT base PRESET... Writes
+OUT/report.md and OUT/report.csv. Standard library only.
 """
 import csv, json, os, sys
 
@@ -38,8 +40,14 @@ def mean(v):
 
 
 base = rows("base", "gnp_0.0")
-table = []
+model = prov("base", "gnp_0.0")["model_version"]
+if prov("base", "gnp_6.0")["model_version"] != model:
+    raise SystemExit("base: gnp_0.0 and gnp_6.0 were run under different model versions; rerun base")
+table, stale = [], []
 for p in PRESETS:
+    if prov(p, "gnp_0.0")["model_version"] != model:
+        stale.append(f"{p} (model version {prov(p, 'gnp_0.0')['model_version']})")
+        continue
     r = rows(p, "gnp_0.0")
     s = summary(p, "gnp_0.0")
     pv = prov(p, "gnp_0.0")
@@ -58,6 +66,7 @@ for p in PRESETS:
         "dt_s": pv["dt_s"],
         "wall_s": r[-1]["wall_s"],
         "forced": pv["regime"]["forced"],
+        "model_version": pv["model_version"],
     })
 b6 = rows("base", "gnp_6.0")
 s6 = summary("base", "gnp_6.0")
@@ -81,7 +90,7 @@ L.append("Command: `make validate` (scripts/validate_coarse.sh, config "
          "validation/coarse_sensitivity.toml: 0.15 kg of the default gradation below 9.5 mm "
          "(462 spheres) in a 50 mm mould, 20 gyrations, paper's Table 2 closure). Each preset changes one "
          "thing against `base` (E / 10, gyration x 50, Eqs. 3-4 mapping, dt_safety 0.2); "
-         "binder gnp_0.0 (0.24 Pa s).\n")
+         f"binder gnp_0.0 (0.24 Pa s). Model version {model}.\n")
 L.append("| preset | final phi_coarse | diff vs base | final %Gmm | diff | slope %Gmm/decade (se) | mean I | mean overlap/d | lub/contact | dt s | wall s |")
 L.append("|---|---|---|---|---|---|---|---|---|---|---|")
 for t in table:
@@ -90,6 +99,9 @@ for t in table:
              f"{t['mean_inertial_number']:.2e} | {t['mean_overlap_fraction']:.2e} | {t['mean_lubrication_to_contact_force']:.2e} | "
              f"{t['dt_s']:.2e} | {t['wall_s']:.0f} |")
 L.append("")
+if stale:
+    L.append("Not compared, run under an older model version than base's (rerun them with "
+             "`PRESETS=... make validate-coarse`): " + ", ".join(stale) + ".\n")
 L.append(f"Binder effect (base, gnp_6.0 at 0.33 Pa s minus gnp_0.0 at 0.24 Pa s): final phi_coarse "
          f"{binder['d_final_phi_coarse']:+.4f}, final %Gmm {binder['d_final_gmm_percent']:+.2f}; gnp_6.0 slope "
          f"{binder['gmm_slope_percent_per_decade']:.2f} ({binder['gmm_slope_stderr']:.2f}) %Gmm/decade; "

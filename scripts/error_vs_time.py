@@ -9,8 +9,8 @@ Shear cell: the error of mu_eff is its shift from the reference run (4000 sphere
 measurement strain 4), taken on mu_eff / Eq. 8 at each run's own measured K (the slip
 control leaves each cell at a slightly different K; this removes that to first order), with
 the combined standard error. Compactor: the shift of the final %Gmm and of the compaction
-slope from `base` (E / 10, gyration x 50, dt safety 0.2); for the stiffness lever base's own
-error is read against the stiffer E / 5 run.
+slope from `base` (E / 10, gyration x 50, dt safety 0.2); when a stiffer E / 5 run of the
+same model version exists, base's own error is read against it.
 
 Cost: particle-steps for the shear cell and steps relative to base (1 / dt) for the
 compactor, because the rows were run in several sessions on a shared machine (and the
@@ -130,7 +130,8 @@ def main():
                  f"({r['error_se_percent']:.1f}) | {r['second_error_percent']:+.2f} % |")
     L += ["", "## Compactor (0.15 kg, 462 spheres, 50 mm mould, 20 gyrations, gnp_0.0)\n",
           "Cost as steps relative to base (the same specimen and simulated time: 1 / dt); wall seconds as",
-          "measured (one thread; base, mapping_eq11 and stiffness_5 with the engine before issue 8's kernel).\n",
+          "measured, one thread, two runs at a time. Only runs of base's model version are compared",
+          "(coarse_sensitivity/report.md lists the stale ones).\n",
           "| run | steps / base | wall s | final %Gmm shift (points) | slope shift (%Gmm/decade) | against |",
           "|---|---|---|---|---|---|"]
     for r in co:

@@ -22,4 +22,8 @@ export -f run; export bin config out
 presets=${PRESETS:-mapping_eq11 stiffness_5 stiffness_20 dt_safety_04}
 { echo base; for p in $presets; do echo "$p --binder gnp_0.0"; done; } \
   | xargs -P "${JOBS:-2}" -I{} bash -c 'run {}'
+# A one-binder run leaves the summary to `compactor summary` (as cluster tasks do).
+for p in $presets; do
+  "$bin" summary --config "$config" --preset "$p" --out "$out/$p" >> "$out/$p.log" 2>&1
+done
 python3 "$here/scripts/coarse_sensitivity_report.py" "$out" base $presets
