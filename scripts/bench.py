@@ -353,6 +353,9 @@ def main():
         if not os.access(exe, os.X_OK):
             sys.exit(f"{exe} not built: run `cargo build --release --workspace`")
     os.makedirs(OUT, exist_ok=True)
+    # Before this run rewrites results/bench/ (which would mark the tree dirty).
+    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
+                         capture_output=True, text=True).stdout.strip()
     peer_summary, have = peer(1 if args.quick else args.repeats, args.peer_steps)
     rows = matrix(QUICK if args.quick else MATRIX, 1 if args.quick else max(2, args.repeats - 1))
     summary = summarise(rows)
@@ -365,8 +368,6 @@ def main():
         summary.update(poly_summary(poly_rows))
     else:
         poly_rows = []
-    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
-                         capture_output=True, text=True).stdout.strip()
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
                 if l.startswith("model name")), platform.processor())
     prov = {
