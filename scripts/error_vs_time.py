@@ -167,7 +167,9 @@ def main():
     b.plot([], [], "s", color="C2", label="|slope shift| (%Gmm per decade)")
     b.set_xlabel("steps relative to base (1 / dt)")
     b.set_ylabel("shift against the reference run")
-    b.set_title("Compactor, 462 spheres, 20 gyrations")
+    same = len({round(r["cost"], 6) for r in co}) == 1
+    b.set_title("Compactor, 462 spheres, 20 gyrations"
+                + (": one dt for all (lubrication-bound)" if same else ""))
     b.legend(fontsize=8)
     fig.tight_layout()
     tmp = os.path.join(ROOT, "error_vs_time.part.png")
