@@ -126,15 +126,15 @@ impl Blocks {
             .enumerate()
             .for_each(|(b, ((((fb, tb), hb), mb), stash))| {
                 let (lo, hi) = (bounds[b], bounds[b + 1]);
-                let react = |fb: &mut [Vec3], tb: &mut [Vec3], r: &Reaction| {
-                    let j = r.j as usize;
-                    fb[j - lo] -= r.force;
-                    tb[j - lo] += radius[j] * r.nxft;
+                // What a pair adds to its partner j, a particle of this block.
+                let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, nxft: Vec3| {
+                    fb[j - lo] -= f;
+                    tb[j - lo] += radius[j] * nxft;
                 };
                 let first_own = pair_bounds[b] as u32;
                 let split = stash.partition_point(|r| r.q < first_own);
                 for r in &stash[..split] {
-                    react(fb, tb, r);
+                    react(fb, tb, r.j as usize, r.force, r.nxft);
                 }
                 evaluate_rows::<LUB, _>(
                     ctx,
@@ -147,13 +147,12 @@ impl Blocks {
                         fb[i - lo] += f;
                         tb[i - lo] += radius[i] * nxft;
                         if (lo..hi).contains(&j) {
-                            fb[j - lo] -= f;
-                            tb[j - lo] += radius[j] * nxft;
+                            react(fb, tb, j, f, nxft);
                         }
                     },
                 );
                 for r in &stash[split..] {
-                    react(fb, tb, r);
+                    react(fb, tb, r.j as usize, r.force, r.nxft);
                 }
             });
     }

@@ -2,9 +2,9 @@
 //!
 //! Determinism: every sum over particles or pairs happens in an order fixed by the data,
 //! never by the thread count. Pair forces are added to each particle in increasing pair
-//! index. On one thread that is a plain scatter loop; on more threads the pair kernel
-//! writes per-pair results and each particle gathers its pairs in the same order, so the
-//! floating-point sums are identical bit for bit. Reductions (wall forces, energies) use
+//! index. On one thread that is a plain scatter loop; on more threads each block of
+//! particles adds its pairs in that same order (`block_assembly`), so the floating-point
+//! sums are identical bit for bit. Reductions (wall forces, energies) use
 //! partial sums over fixed chunks of [`CHUNK`] particles combined in chunk order.
 use crate::block_assembly::Blocks;
 use crate::bodies::RigidGroup;
@@ -414,11 +414,10 @@ impl Simulation {
 
     /// Add pair, wall and body forces to forces already reset to gravity.
     fn accumulate_forces(&mut self, dt_hist: f64) {
-        match (rayon::current_num_threads() > 1, self.lubrication.is_some()) {
-            (true, true) => self.pair_forces_parallel::<true>(dt_hist),
-            (true, false) => self.pair_forces_parallel::<false>(dt_hist),
-            (false, true) => self.pair_forces_serial::<true>(dt_hist),
-            (false, false) => self.pair_forces_serial::<false>(dt_hist),
+        if self.lubrication.is_some() {
+            self.pair_forces::<true>(dt_hist);
+        } else {
+            self.pair_forces::<false>(dt_hist);
         }
         self.wall_forces(dt_hist);
         for grp in &mut self.groups {
@@ -449,19 +448,38 @@ impl Simulation {
         }
     }
 
+    /// Pair forces and torques, and the histories advanced: a scatter in list order on one
+    /// thread, particle blocks on several (`block_assembly`: bit-identical to one thread).
     #[inline(never)]
-    fn pair_forces_serial<const LUB: bool>(&mut self, dt: f64) {
+    fn pair_forces<const LUB: bool>(&mut self, dt: f64) {
+        let n = self.particles.len();
+        // Blocks of fewer particles would be mostly cross pairs (each evaluated twice).
+        let nblocks = rayon::current_num_threads().min(n / 128).max(1);
         let mut force = std::mem::take(&mut self.particles.force);
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pairs.hist);
         let mut maybe_hist = self.take_maybe_hist();
-        {
-            let ctx = self.pair_ctx(dt);
-            let radius = &self.particles.radius;
+        let mut blocks = match self.scratch.blocks.take() {
+            Some(b) if b.count() == nblocks => Some(b),
+            _ if nblocks > 1 => Some(Blocks::new(&self.pairs, n, nblocks)),
+            _ => None,
+        };
+        let ctx = self.pair_ctx(dt);
+        if let Some(blocks) = &mut blocks {
+            blocks.assemble::<LUB>(
+                &ctx,
+                &self.pairs,
+                &mut hist,
+                &mut maybe_hist,
+                &mut force,
+                &mut torque,
+            );
+        } else {
+            let radius = ctx.radius;
             evaluate_rows::<LUB, _>(
                 &ctx,
                 &self.pairs,
-                0..radius.len(),
+                0..n,
                 &mut hist,
                 &mut maybe_hist,
                 0,
@@ -473,6 +491,7 @@ impl Simulation {
                 },
             );
         }
+        self.scratch.blocks = blocks;
         self.particles.force = force;
         self.particles.torque = torque;
         self.pairs.hist = hist;
@@ -492,37 +511,6 @@ impl Simulation {
             flags = vec![1; self.pairs.len()];
         }
         flags
-    }
-
-    /// Pair forces on several threads (`block_assembly`: bit-identical to one thread).
-    fn pair_forces_parallel<const LUB: bool>(&mut self, dt: f64) {
-        let n = self.particles.len();
-        // Blocks of fewer particles would be mostly cross pairs (each evaluated twice).
-        let nblocks = rayon::current_num_threads().min(n / 128).max(1);
-        let mut blocks = match self.scratch.blocks.take() {
-            Some(b) if b.count() == nblocks => b,
-            _ => Blocks::new(&self.pairs, n, nblocks),
-        };
-        let mut force = std::mem::take(&mut self.particles.force);
-        let mut torque = std::mem::take(&mut self.particles.torque);
-        let mut hist = std::mem::take(&mut self.pairs.hist);
-        let mut maybe_hist = self.take_maybe_hist();
-        {
-            let ctx = self.pair_ctx(dt);
-            blocks.assemble::<LUB>(
-                &ctx,
-                &self.pairs,
-                &mut hist,
-                &mut maybe_hist,
-                &mut force,
-                &mut torque,
-            );
-        }
-        self.particles.force = force;
-        self.particles.torque = torque;
-        self.pairs.hist = hist;
-        self.scratch.maybe_hist = maybe_hist;
-        self.scratch.blocks = Some(blocks);
     }
 
     #[inline(never)]
