@@ -27,8 +27,10 @@ use rayon::prelude::*;
 /// A partition of the particles into blocks and the cross pairs each block re-evaluates.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Blocks {
-    /// Block b holds particles `bounds[b]..bounds[b + 1]`.
+    /// Block b holds particles `bounds[b]..bounds[b + 1]`...
     bounds: Vec<usize>,
+    /// ... and their rows, list pairs `pair_bounds[b]..pair_bounds[b + 1]`.
+    pair_bounds: Vec<usize>,
     /// Per block, the cross pairs (i, q) whose partner lies in the block, increasing q.
     cross: Vec<Vec<(u32, u32)>>,
     /// Per block, the reactions of its cross pairs this step (reused between steps).
@@ -68,8 +70,10 @@ impl Blocks {
                 }
             }
         }
+        let pair_bounds = bounds.iter().map(|&i| pl.row_start[i] as usize).collect();
         Blocks {
             bounds,
+            pair_bounds,
             cross,
             stash: vec![Vec::new(); nblocks],
         }
@@ -114,14 +118,13 @@ impl Blocks {
                 });
         }
         // Phase 2: each block's rows, writing their histories, then the reactions in order.
-        let bounds = &self.bounds;
-        let pair_bounds: Vec<usize> = bounds.iter().map(|&i| pl.row_start[i] as usize).collect();
+        let (bounds, pair_bounds) = (&self.bounds, &self.pair_bounds);
         let radius = ctx.radius;
         split_at_bounds(force, bounds)
             .into_par_iter()
             .zip(split_at_bounds(torque, bounds))
-            .zip(split_at_bounds(hist, &pair_bounds))
-            .zip(split_at_bounds(maybe_hist, &pair_bounds))
+            .zip(split_at_bounds(hist, pair_bounds))
+            .zip(split_at_bounds(maybe_hist, pair_bounds))
             .zip(&self.stash)
             .enumerate()
             .for_each(|(b, ((((fb, tb), hb), mb), stash))| {
