@@ -90,6 +90,7 @@ impl Blocks {
         &mut self,
         ctx: &PairCtx,
         pl: &PairList,
+        owner: &[u32],
         hist: &mut [Vec3],
         maybe_hist: &mut [u8],
         force: &mut [Vec3],
@@ -103,9 +104,7 @@ impl Blocks {
                 .zip(&self.cross)
                 .for_each(|(stash, cross)| {
                     stash.clear();
-                    let walk = cross
-                        .iter()
-                        .map(|&(i, q)| (i as usize, q as usize..q as usize + 1));
+                    let walk = cross.iter().map(|&(i, q)| (i as usize, q as usize));
                     let mut h = ReadHistories(read);
                     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, |q, _, j, f, nxft| {
                         stash.push(Reaction {
@@ -142,6 +141,7 @@ impl Blocks {
                 evaluate_rows::<LUB, _>(
                     ctx,
                     pl,
+                    owner,
                     lo..hi,
                     hb,
                     mb,

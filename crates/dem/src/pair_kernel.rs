@@ -156,8 +156,9 @@ struct PairLanes {
 }
 
 impl PairLanes {
+    /// Fill lane `len` with pair q (it is kept only if the caller then moves `len` on).
     #[inline(always)]
-    fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
+    fn write(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
         let k = self.len;
         let (ri, rj) = (ctx.radius[i], ctx.radius[j]);
         self.q[k] = q as u32;
@@ -169,7 +170,6 @@ impl PairLanes {
         self.rj[k] = rj;
         set3(&mut self.vd, k, ctx.vel[i] - ctx.vel[j]);
         set3(&mut self.ws, k, ri * ctx.omega[i] + rj * ctx.omega[j]);
-        self.len += 1;
     }
 
     /// Distance, unit normal i -> j and contact-point relative velocity of lane k.
@@ -207,9 +207,9 @@ struct ContactLanes {
 impl ContactLanes {
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn push(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64, xi: Vec3) {
+    fn write(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64, xi: Vec3) {
         let k = self.pairs.len;
-        self.pairs.push(ctx, q, i, j, dx, d2);
+        self.pairs.write(ctx, q, i, j, dx, d2);
         self.kn[k] = ctx.kn[q];
         self.sqrt_mk[k] = ctx.sqrt_mk[q];
         set3(&mut self.hist, k, xi);
@@ -358,6 +358,9 @@ pub(crate) trait Histories {
     fn candidate(&mut self, q: usize) -> Vec3;
     /// Pair q is out of contact: its history is zero from now on.
     fn out_of_contact(&mut self, q: usize);
+    /// Either of the two, without a branch on `candidate`: pair q's history as it stands
+    /// (used only if q is a candidate), zeroed from now on if it is not.
+    fn visit(&mut self, q: usize, candidate: bool) -> Vec3;
     /// Pair q's advanced history.
     fn store(&mut self, q: usize, xi: Vec3);
     /// Hint that pair q's history will be read soon.
@@ -367,9 +370,8 @@ pub(crate) trait Histories {
 
 /// The histories of a run of consecutive pairs, written as they advance: `hist[q - base]`
 /// is pair q's. `maybe_hist[q - base]` is 0 only where pair q's history is known to be zero
-/// (1 after a rebuild): a pair out of contact then costs a byte read instead of its 24-byte
-/// history (perf: that load was 14 % of the dry step; with lubrication most listed pairs
-/// never touch).
+/// (1 after a rebuild): with lubrication, where most listed pairs never touch, a pair out
+/// of contact then costs a byte read instead of its 24-byte history.
 pub(crate) struct OwnHistories<'a> {
     pub hist: &'a mut [Vec3],
     pub maybe_hist: &'a mut [u8],
@@ -389,6 +391,16 @@ impl Histories for OwnHistories<'_> {
             clear(&mut self.hist[q - self.base]);
             *flag = 0;
         }
+    }
+    #[inline(always)]
+    fn visit(&mut self, q: usize, candidate: bool) -> Vec3 {
+        let xi = &mut self.hist[q - self.base];
+        let v = *xi;
+        // `select_unpredictable`, not `if`: LLVM turned both an `if` and a bit mask into a
+        // branch on `candidate`.
+        *xi = std::hint::select_unpredictable(candidate, v, Vec3::zeros());
+        self.maybe_hist[q - self.base] = candidate as u8;
+        v
     }
     #[inline(always)]
     fn store(&mut self, q: usize, xi: Vec3) {
@@ -414,6 +426,10 @@ impl Histories for ReadHistories<'_> {
     #[inline(always)]
     fn out_of_contact(&mut self, _: usize) {}
     #[inline(always)]
+    fn visit(&mut self, q: usize, _: bool) -> Vec3 {
+        self.0[q]
+    }
+    #[inline(always)]
     fn store(&mut self, _: usize, _: Vec3) {}
 }
 
@@ -431,17 +447,21 @@ fn prefetch<T>(x: &T) {
     let _ = x;
 }
 
-/// Evaluate the rows `rows` in list order and advance their histories.
+/// Evaluate the rows `rows` in list order and advance their histories. `owner[q]` is the
+/// particle whose row holds pair q.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
     ctx: &PairCtx,
     pl: &PairList,
+    owner: &[u32],
     rows: std::ops::Range<usize>,
     hist: &mut [Vec3],
     maybe_hist: &mut [u8],
     base: usize,
     emit: E,
 ) {
-    let walk = rows.map(|i| (i, pl.row(i)));
+    let pairs = pl.row_start[rows.start] as usize..pl.row_start[rows.end] as usize;
+    let walk = pairs.map(|q| (owner[q] as usize, q));
     let mut own = OwnHistories {
         hist,
         maybe_hist,
@@ -450,7 +470,7 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, emit);
 }
 
-/// Evaluate the pairs `walk` yields, as (first particle i, range of its pairs), in order.
+/// Evaluate the pairs `walk` yields, as (first particle i, pair q), in order.
 /// `emit(q, i, j, force on i, n x F_t)` is called, in walk order, for every pair on which
 /// something acts.
 pub(crate) fn evaluate_walk<
@@ -460,7 +480,7 @@ pub(crate) fn evaluate_walk<
 >(
     ctx: &PairCtx,
     pl: &PairList,
-    walk: impl Iterator<Item = (usize, std::ops::Range<usize>)>,
+    walk: impl Iterator<Item = (usize, usize)>,
     hist: &mut H,
     mut emit: E,
 ) {
@@ -469,44 +489,53 @@ pub(crate) fn evaluate_walk<
         contact.pairs.len = 0;
         lub.pairs.len = 0;
         let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
-        for (i, pairs) in walk {
-            let pi = ctx.pos[i];
-            let ri = ctx.radius[i];
-            for q in pairs {
-                if LUB {
-                    hist.prefetch(q + PREFETCH_AHEAD);
-                }
-                let j = pl.partner[q] as usize;
-                let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
-                let d2 = dx.norm_squared();
-                let rs = ri + ctx.radius[j];
-                // A NaN separation is kept in range with lubrication (its forces turn NaN and
-                // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
-                let candidate = d2 < rs * rs;
-                if candidate {
-                    contact.push(ctx, q, i, j, dx, d2, hist.candidate(q));
+        // One flat loop over pairs (a loop per row mispredicted its exit, ~1.1 per
+        // particle-step, callgrind). Dry, every pair is written into the next contact lane
+        // and kept (the lane count moves on) if it is a candidate: ~65 % are, and as a
+        // branch that test mispredicted ~1.7 times per particle-step; branch-free, the dry
+        // step runs 12-17 % faster. With lubrication only ~12 % of the listed pairs are
+        // candidates: there the branch predicts well and skips most of the copying and
+        // the history reads.
+        for (i, q) in walk {
+            if LUB {
+                hist.prefetch(q + PREFETCH_AHEAD);
+            }
+            let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
+            let j = pl.partner[q] as usize;
+            let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
+            let d2 = dx.norm_squared();
+            let rs = ri + ctx.radius[j];
+            // A NaN separation is kept in range with lubrication (its forces turn NaN and
+            // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
+            let candidate = d2 < rs * rs;
+            if !LUB {
+                let xi = hist.visit(q, candidate);
+                contact.write(ctx, q, i, j, dx, d2, xi);
+                contact.pairs.len += candidate as usize;
+            } else if candidate {
+                contact.write(ctx, q, i, j, dx, d2, hist.candidate(q));
+                contact.pairs.len += 1;
+            } else {
+                hist.out_of_contact(q);
+            }
+            // A candidate is always within h_max too, so the contact lanes never fill
+            // before the lubrication lanes.
+            let full = if LUB {
+                let k = lub.pairs.len;
+                lub.contact[k] = if candidate {
+                    (contact.pairs.len - 1) as u8
                 } else {
-                    hist.out_of_contact(q);
-                }
-                // A candidate is always within h_max too, so the contact lanes never fill
-                // before the lubrication lanes.
-                let full = if LUB {
-                    if d2 >= (rs + h_max) * (rs + h_max) {
-                        continue;
-                    }
-                    lub.contact[lub.pairs.len] = if candidate {
-                        (contact.pairs.len - 1) as u8
-                    } else {
-                        NO_CONTACT
-                    };
-                    lub.pairs.push(ctx, q, i, j, dx, d2);
-                    lub.pairs.len == LANES
-                } else {
-                    contact.pairs.len == LANES
+                    NO_CONTACT
                 };
-                if full {
-                    flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
-                }
+                lub.pairs.write(ctx, q, i, j, dx, d2);
+                let beyond = d2 >= (rs + h_max) * (rs + h_max);
+                lub.pairs.len += (!beyond) as usize;
+                lub.pairs.len == LANES
+            } else {
+                contact.pairs.len == LANES
+            };
+            if full {
+                flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
             }
         }
         flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);

@@ -62,6 +62,9 @@ struct Scratch {
     /// Per listed pair, 0 where its history is known to be zero (see
     /// `pair_kernel::evaluate_rows`); all 1 after a rebuild or a restart.
     maybe_hist: Vec<u8>,
+    /// Per listed pair, the particle whose row holds it (lets the kernel walk the pairs in
+    /// one flat loop); made when the list is new to it.
+    owner: Vec<u32>,
 }
 
 /// Energies in J. `dissipated_j` closes the balance: external work minus the change of
@@ -202,6 +205,7 @@ impl Simulation {
         }
         self.scratch.blocks = None;
         self.scratch.maybe_hist.clear();
+        self.scratch.owner.clear();
         let m = &self.particles.material;
         let nm = self.materials.len();
         self.scratch.uniform_law = m
@@ -459,6 +463,7 @@ impl Simulation {
         let mut torque = std::mem::take(&mut self.particles.torque);
         let mut hist = std::mem::take(&mut self.pairs.hist);
         let mut maybe_hist = self.take_maybe_hist();
+        let owner = self.take_owner();
         let mut blocks = match self.scratch.blocks.take() {
             Some(b) if b.count() == nblocks => Some(b),
             _ if nblocks > 1 => Some(Blocks::new(&self.pairs, n, nblocks)),
@@ -469,6 +474,7 @@ impl Simulation {
             blocks.assemble::<LUB>(
                 &ctx,
                 &self.pairs,
+                &owner,
                 &mut hist,
                 &mut maybe_hist,
                 &mut force,
@@ -479,6 +485,7 @@ impl Simulation {
             evaluate_rows::<LUB, _>(
                 &ctx,
                 &self.pairs,
+                &owner,
                 0..n,
                 &mut hist,
                 &mut maybe_hist,
@@ -496,6 +503,19 @@ impl Simulation {
         self.particles.torque = torque;
         self.pairs.hist = hist;
         self.scratch.maybe_hist = maybe_hist;
+        self.scratch.owner = owner;
+    }
+
+    /// Each listed pair's row (made when the list is new to it).
+    fn take_owner(&mut self) -> Vec<u32> {
+        let mut owner = std::mem::take(&mut self.scratch.owner);
+        if owner.len() != self.pairs.len() {
+            owner.clear();
+            for i in 0..self.particles.len() {
+                owner.extend(self.pairs.row(i).map(|_| i as u32));
+            }
+        }
+        owner
     }
 
     /// Tell the engine that `pairs.hist` was written from outside: its record of which
