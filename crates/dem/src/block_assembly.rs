@@ -19,7 +19,7 @@
 //! evaluating the pairs (measured 1.08x on two threads at 20,000 spheres); here the extra
 //! work is the cross pairs, a few percent of the list.
 use crate::neighbour::PairList;
-use crate::pair_kernel::{evaluate_rows, evaluate_walk, PairCtx, ReadHistories};
+use crate::pair_kernel::{evaluate_rows, evaluate_walk, KernelLanes, PairCtx, ReadHistories};
 use crate::simulation::split_at_bounds;
 use crate::Vec3;
 use rayon::prelude::*;
@@ -91,6 +91,7 @@ impl Blocks {
         ctx: &PairCtx,
         pl: &PairList,
         owner: &[u32],
+        lanes: &mut [KernelLanes],
         hist: &mut [Vec3],
         maybe_hist: &mut [u8],
         force: &mut [Vec3],
@@ -102,11 +103,12 @@ impl Blocks {
             self.stash
                 .par_iter_mut()
                 .zip(&self.cross)
-                .for_each(|(stash, cross)| {
+                .zip(&mut *lanes)
+                .for_each(|((stash, cross), lanes)| {
                     stash.clear();
                     let walk = cross.iter().map(|&(i, q)| (i as usize, q as usize));
                     let mut h = ReadHistories(read);
-                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, |q, _, j, f, nxft| {
+                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, lanes, |q, _, j, f, nxft| {
                         stash.push(Reaction {
                             q: q as u32,
                             j: j as u32,
@@ -125,8 +127,9 @@ impl Blocks {
             .zip(split_at_bounds(hist, pair_bounds))
             .zip(split_at_bounds(maybe_hist, pair_bounds))
             .zip(&self.stash)
+            .zip(lanes)
             .enumerate()
-            .for_each(|(b, ((((fb, tb), hb), mb), stash))| {
+            .for_each(|(b, (((((fb, tb), hb), mb), stash), lanes))| {
                 let (lo, hi) = (bounds[b], bounds[b + 1]);
                 // What a pair adds to its partner j, a particle of this block.
                 let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, nxft: Vec3| {
@@ -142,6 +145,7 @@ impl Blocks {
                     ctx,
                     pl,
                     owner,
+                    lanes,
                     lo..hi,
                     hb,
                     mb,

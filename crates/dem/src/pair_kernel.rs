@@ -454,6 +454,7 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
     ctx: &PairCtx,
     pl: &PairList,
     owner: &[u32],
+    lanes: &mut KernelLanes,
     rows: std::ops::Range<usize>,
     hist: &mut [Vec3],
     maybe_hist: &mut [u8],
@@ -467,12 +468,13 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
         maybe_hist,
         base,
     };
-    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, emit);
+    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
 }
 
 /// Evaluate the pairs `walk` yields, as (first particle i, pair q), in order.
 /// `emit(q, i, j, force on i, n x F_t)` is called, in walk order, for every pair on which
 /// something acts.
+#[inline(never)]
 pub(crate) fn evaluate_walk<
     const LUB: bool,
     H: Histories,
@@ -482,10 +484,11 @@ pub(crate) fn evaluate_walk<
     pl: &PairList,
     walk: impl Iterator<Item = (usize, usize)>,
     hist: &mut H,
+    lanes: &mut KernelLanes,
     mut emit: E,
 ) {
-    LANES_OF_THREAD.with_borrow_mut(|lanes| {
-        let (contact, lub) = &mut **lanes;
+    {
+        let (contact, lub) = &mut *lanes.0;
         contact.pairs.len = 0;
         lub.pairs.len = 0;
         let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
@@ -539,14 +542,27 @@ pub(crate) fn evaluate_walk<
             }
         }
         flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
-    });
+    }
 }
 
-thread_local! {
-    /// Each thread's block lanes (~30 KiB), made once: small scenes step in microseconds,
-    /// and allocating and zeroing them per call showed in their profile.
-    static LANES_OF_THREAD: std::cell::RefCell<Box<(ContactLanes, LubricationLanes)>> =
-        std::cell::RefCell::new(Box::default());
+/// A block's lanes (~30 KiB), made once per thread's block and handed to every walk: small
+/// scenes step in microseconds, and allocating and zeroing them per call showed in their
+/// profile. Passed in, not thread-local: the walk in a thread-local's closure compiled to
+/// ~5 % more instructions (its context read through the closure's captures).
+#[derive(Default)]
+pub(crate) struct KernelLanes(Box<(ContactLanes, LubricationLanes)>);
+
+/// Scratch: a copy starts empty (nothing in the lanes outlives a walk).
+impl Clone for KernelLanes {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for KernelLanes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("KernelLanes")
+    }
 }
 
 fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, Vec3, Vec3)>(

@@ -14,7 +14,7 @@ use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactLaw, ContactSta
 use crate::lubrication::LubricationLaw;
 use crate::material::{DampingModel, Material, PairConstants};
 use crate::neighbour::{NeighbourSearch, PairList, CHUNK};
-use crate::pair_kernel::{clear, evaluate_rows, PairCtx, PairParts};
+use crate::pair_kernel::{clear, evaluate_rows, KernelLanes, PairCtx, PairParts};
 use crate::particles::{Particles, FREE};
 use crate::walls::{Placed, Wall};
 use crate::Vec3;
@@ -65,6 +65,8 @@ struct Scratch {
     /// Per listed pair, the particle whose row holds it (lets the kernel walk the pairs in
     /// one flat loop); made when the list is new to it.
     owner: Vec<u32>,
+    /// The pair kernel's lanes, one per block.
+    lanes: Vec<KernelLanes>,
 }
 
 /// Energies in J. `dissipated_j` closes the balance: external work minus the change of
@@ -464,6 +466,8 @@ impl Simulation {
         let mut hist = std::mem::take(&mut self.pairs.hist);
         let mut maybe_hist = self.take_maybe_hist();
         let owner = self.take_owner();
+        let mut lanes = std::mem::take(&mut self.scratch.lanes);
+        lanes.resize_with(nblocks, KernelLanes::default);
         let mut blocks = match self.scratch.blocks.take() {
             Some(b) if b.count() == nblocks => Some(b),
             _ if nblocks > 1 => Some(Blocks::new(&self.pairs, n, nblocks)),
@@ -475,6 +479,7 @@ impl Simulation {
                 &ctx,
                 &self.pairs,
                 &owner,
+                &mut lanes,
                 &mut hist,
                 &mut maybe_hist,
                 &mut force,
@@ -486,6 +491,7 @@ impl Simulation {
                 &ctx,
                 &self.pairs,
                 &owner,
+                &mut lanes[0],
                 0..n,
                 &mut hist,
                 &mut maybe_hist,
@@ -504,6 +510,7 @@ impl Simulation {
         self.pairs.hist = hist;
         self.scratch.maybe_hist = maybe_hist;
         self.scratch.owner = owner;
+        self.scratch.lanes = lanes;
     }
 
     /// Each listed pair's row (made when the list is new to it).
@@ -564,18 +571,26 @@ impl Simulation {
             .enumerate()
             .map(|(c, ((fc, tc), hc))| {
                 let mut sum = vec![Vec3::zeros(); nw];
-                for k in 0..fc.len() {
-                    let i = c * CHUNK + k;
-                    if group[i] != FREE {
-                        continue;
-                    }
-                    let r = radius[i];
-                    for (w, pl) in placed.iter().enumerate() {
+                let span = c * CHUNK..c * CHUNK + fc.len();
+                // Wall by wall: a sphere's force still receives the walls in order, and each
+                // wall's sum the spheres in order, so the bits are those of sphere by sphere.
+                let mut near = Vec::new();
+                for (w, pl) in placed.iter().enumerate() {
+                    let rad = &radius[span.clone()];
+                    pl.collect_near(&pos[span.clone()], rad, reach, &mut near);
+                    let mut next = near.iter().peekable();
+                    for k in 0..fc.len() {
+                        let i = span.start + k;
                         let xi = &mut hc[k * nw + w];
-                        let Some(tch) = pl.near(&pos[i], r, reach) else {
+                        // Members of rigid groups meet walls through their body only.
+                        let Some(&(_, tch)) = next
+                            .next_if(|(m, _)| *m as usize == k)
+                            .filter(|_| group[i] == FREE)
+                        else {
                             clear(xi);
                             continue;
                         };
+                        let r = rad[k];
                         let v_wall = walls[w].body.point_velocity(&tch.point, t);
                         let v_rel = vel[i] + (r * omega[i]).cross(&tch.n) - v_wall;
                         let (mut f, mut ft) = (Vec3::zeros(), Vec3::zeros());

@@ -158,13 +158,49 @@ impl Placed {
     #[inline(always)]
     pub fn near(&self, x: &Vec3, r: f64, reach: f64) -> Option<WallTouch> {
         match self.kind {
+            0 => self.near_kind::<0>(x, r, reach),
+            1 => self.near_kind::<1>(x, r, reach),
+            _ => self.near_kind::<2>(x, r, reach),
+        }
+    }
+
+    /// Every sphere k near the wall, as (k, `near(x[k], r[k], reach)`), in order, into `out`
+    /// (cleared first). The test is compiled once per shape: most spheres are far from any
+    /// wall, and matching the shape and handling each sphere in one loop over spheres and
+    /// walls cost ~8 % of the reference bed's step.
+    pub fn collect_near(&self, x: &[Vec3], r: &[f64], reach: f64, out: &mut Vec<(u32, WallTouch)>) {
+        out.clear();
+        match self.kind {
+            0 => self.collect_near_kind::<0>(x, r, reach, out),
+            1 => self.collect_near_kind::<1>(x, r, reach, out),
+            _ => self.collect_near_kind::<2>(x, r, reach, out),
+        }
+    }
+
+    fn collect_near_kind<const KIND: u8>(
+        &self,
+        x: &[Vec3],
+        r: &[f64],
+        reach: f64,
+        out: &mut Vec<(u32, WallTouch)>,
+    ) {
+        for (k, (x, &r)) in x.iter().zip(r).enumerate() {
+            if let Some(t) = self.near_kind::<KIND>(x, r, reach) {
+                out.push((k as u32, t));
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn near_kind<const KIND: u8>(&self, x: &Vec3, r: f64, reach: f64) -> Option<WallTouch> {
+        match KIND {
             0 | 1 => {
                 let rel = x - self.point;
                 let dist = rel.dot(&self.dir);
                 if dist >= r + reach || dist <= -r {
                     return None;
                 }
-                if self.kind == 1 {
+                if KIND == 1 {
                     let radial = rel - dist * self.dir;
                     if radial.norm_squared() > self.radius * self.radius {
                         return None;
