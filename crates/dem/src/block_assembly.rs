@@ -37,13 +37,13 @@ pub(crate) struct Blocks {
     stash: Vec<Vec<Reaction>>,
 }
 
-/// What a cross pair adds to the partner j: minus `force`, and `radius_j * nxft`.
+/// What a cross pair adds to the partner j: minus `force`, and `torque_j`.
 #[derive(Debug, Clone, Copy)]
 struct Reaction {
     q: u32,
     j: u32,
     force: Vec3,
-    nxft: Vec3,
+    torque_j: Vec3,
 }
 
 impl Blocks {
@@ -108,19 +108,18 @@ impl Blocks {
                     stash.clear();
                     let walk = cross.iter().map(|&(i, q)| (i as usize, q as usize));
                     let mut h = ReadHistories(read);
-                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, lanes, |q, _, j, f, nxft| {
+                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, lanes, |q, _, j, load| {
                         stash.push(Reaction {
                             q: q as u32,
                             j: j as u32,
-                            force: f,
-                            nxft,
+                            force: load.force,
+                            torque_j: load.torque_j,
                         })
                     });
                 });
         }
         // Phase 2: each block's rows, writing their histories, then the reactions in order.
         let (bounds, pair_bounds) = (&self.bounds, &self.pair_bounds);
-        let radius = ctx.radius;
         split_at_bounds(force, bounds)
             .into_par_iter()
             .zip(split_at_bounds(torque, bounds))
@@ -132,14 +131,14 @@ impl Blocks {
             .for_each(|(b, (((((fb, tb), hb), mb), stash), lanes))| {
                 let (lo, hi) = (bounds[b], bounds[b + 1]);
                 // What a pair adds to its partner j, a particle of this block.
-                let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, nxft: Vec3| {
+                let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, tj: Vec3| {
                     fb[j - lo] -= f;
-                    tb[j - lo] += radius[j] * nxft;
+                    tb[j - lo] += tj;
                 };
                 let first_own = pair_bounds[b] as u32;
                 let split = stash.partition_point(|r| r.q < first_own);
                 for r in &stash[..split] {
-                    react(fb, tb, r.j as usize, r.force, r.nxft);
+                    react(fb, tb, r.j as usize, r.force, r.torque_j);
                 }
                 evaluate_rows::<LUB, _>(
                     ctx,
@@ -150,16 +149,16 @@ impl Blocks {
                     hb,
                     mb,
                     pair_bounds[b],
-                    |_, i, j, f, nxft| {
-                        fb[i - lo] += f;
-                        tb[i - lo] += radius[i] * nxft;
+                    |_, i, j, load| {
+                        fb[i - lo] += load.force;
+                        tb[i - lo] += load.torque_i;
                         if (lo..hi).contains(&j) {
-                            react(fb, tb, j, f, nxft);
+                            react(fb, tb, j, load.force, load.torque_j);
                         }
                     },
                 );
                 for r in &stash[split..] {
-                    react(fb, tb, r.j as usize, r.force, r.nxft);
+                    react(fb, tb, r.j as usize, r.force, r.torque_j);
                 }
             });
     }

@@ -95,6 +95,7 @@ fn set3(a: &mut Lane3, k: usize, v: Vec3) {
 }
 
 /// Read-only view of what the pair kernel needs.
+#[derive(Clone, Copy)]
 pub(crate) struct PairCtx<'a> {
     pub pos: &'a [Vec3],
     pub vel: &'a [Vec3],
@@ -118,6 +119,15 @@ pub(crate) fn clear(xi: &mut Vec3) {
     if xi.x != 0.0 || xi.y != 0.0 || xi.z != 0.0 {
         *xi = Vec3::zeros();
     }
+}
+
+/// What a pair adds to its two spheres: `force` on i (and minus it on j) and the torques
+/// r_i n x F_t on i and r_j n x F_t on j.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PairLoad {
+    pub force: Vec3,
+    pub torque_i: Vec3,
+    pub torque_j: Vec3,
 }
 
 /// The two parts of a pair's force on i (contact: Hertz-Mindlin, lubrication: Eqs. 3-5),
@@ -156,10 +166,10 @@ struct PairLanes {
 }
 
 impl PairLanes {
-    /// Fill lane `len` with pair q (it is kept only if the caller then moves `len` on).
+    /// Fill lane k with pair q (it is kept only if the caller then counts it: `len`).
     #[inline(always)]
-    fn write(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
-        let k = self.len;
+    #[allow(clippy::too_many_arguments)]
+    fn write(&mut self, k: usize, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
         let (ri, rj) = (ctx.radius[i], ctx.radius[j]);
         self.q[k] = q as u32;
         self.i[k] = i as u32;
@@ -200,6 +210,9 @@ struct ContactLanes {
     n: Lane3,
     force: Lane3,
     tangential: Lane3,
+    /// r_i n x F_t and r_j n x F_t (computed here, where they vectorise).
+    torque_i: Lane3,
+    torque_j: Lane3,
     /// r_i + r_j - d: the spheres touch where it is > 0 (exactly when d < r_i + r_j).
     overlap: Lane,
 }
@@ -207,9 +220,17 @@ struct ContactLanes {
 impl ContactLanes {
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn write(&mut self, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64, xi: Vec3) {
-        let k = self.pairs.len;
-        self.pairs.write(ctx, q, i, j, dx, d2);
+    fn write(
+        &mut self,
+        k: usize,
+        ctx: &PairCtx,
+        q: usize,
+        (i, j): (usize, usize),
+        dx: Vec3,
+        d2: f64,
+        xi: Vec3,
+    ) {
+        self.pairs.write(k, ctx, q, i, j, dx, d2);
         self.kn[k] = ctx.kn[q];
         self.sqrt_mk[k] = ctx.sqrt_mk[q];
         set3(&mut self.hist, k, xi);
@@ -271,6 +292,9 @@ impl ContactLanes {
             set3(&mut self.n, k, n);
             set3(&mut self.force, k, f.force);
             set3(&mut self.tangential, k, f.tangential);
+            let nxft = n.cross(&f.tangential);
+            set3(&mut self.torque_i, k, self.pairs.ri[k] * nxft);
+            set3(&mut self.torque_j, k, self.pairs.rj[k] * nxft);
             set3(
                 &mut self.hist,
                 k,
@@ -359,7 +383,7 @@ pub(crate) trait Histories {
     /// Pair q is out of contact: its history is zero from now on.
     fn out_of_contact(&mut self, q: usize);
     /// Either of the two, without a branch on `candidate`: pair q's history as it stands
-    /// (used only if q is a candidate), zeroed from now on if it is not.
+    /// (used only if q is a candidate), zero from now on unless [`Histories::store`]d.
     fn visit(&mut self, q: usize, candidate: bool) -> Vec3;
     /// Pair q's advanced history.
     fn store(&mut self, q: usize, xi: Vec3);
@@ -394,11 +418,11 @@ impl Histories for OwnHistories<'_> {
     }
     #[inline(always)]
     fn visit(&mut self, q: usize, candidate: bool) -> Vec3 {
-        let xi = &mut self.hist[q - self.base];
-        let v = *xi;
-        // `select_unpredictable`, not `if`: LLVM turned both an `if` and a bit mask into a
-        // branch on `candidate`.
-        *xi = std::hint::select_unpredictable(candidate, v, Vec3::zeros());
+        // Zeroed whether or not q is a candidate: a candidate's advanced history is stored
+        // over it when its block of lanes is evaluated. (Selecting zero or the old value
+        // compiled to a branch on `candidate`, with `if`, a bit mask and even
+        // `select_unpredictable`.)
+        let v = std::mem::take(&mut self.hist[q - self.base]);
         self.maybe_hist[q - self.base] = candidate as u8;
         v
     }
@@ -450,7 +474,7 @@ fn prefetch<T>(x: &T) {
 /// Evaluate the rows `rows` in list order and advance their histories. `owner[q]` is the
 /// particle whose row holds pair q.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairLoad)>(
     ctx: &PairCtx,
     pl: &PairList,
     owner: &[u32],
@@ -472,13 +496,12 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, Vec3,
 }
 
 /// Evaluate the pairs `walk` yields, as (first particle i, pair q), in order.
-/// `emit(q, i, j, force on i, n x F_t)` is called, in walk order, for every pair on which
-/// something acts.
+/// `emit(q, i, j, load)` is called, in walk order, for every pair on which something acts.
 #[inline(never)]
 pub(crate) fn evaluate_walk<
     const LUB: bool,
     H: Histories,
-    E: FnMut(usize, usize, usize, Vec3, Vec3),
+    E: FnMut(usize, usize, usize, PairLoad),
 >(
     ctx: &PairCtx,
     pl: &PairList,
@@ -488,9 +511,21 @@ pub(crate) fn evaluate_walk<
     mut emit: E,
 ) {
     {
+        // The per-particle and per-pair slices cut to one length each, so that one bounds
+        // check covers all of a particle's (or pair's) reads.
+        let (n, np) = (ctx.pos.len(), pl.partner.len());
+        let ctx = &PairCtx {
+            pos: &ctx.pos[..n],
+            vel: &ctx.vel[..n],
+            omega: &ctx.omega[..n],
+            radius: &ctx.radius[..n],
+            material: &ctx.material[..n],
+            kn: &ctx.kn[..np],
+            sqrt_mk: &ctx.sqrt_mk[..np],
+            ..*ctx
+        };
+        let (partner, shift) = (&pl.partner[..np], &pl.shift[..np]);
         let (contact, lub) = &mut *lanes.0;
-        contact.pairs.len = 0;
-        lub.pairs.len = 0;
         let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
         // One flat loop over pairs (a loop per row mispredicted its exit, ~1.1 per
         // particle-step, callgrind). Dry, every pair is written into the next contact lane
@@ -499,13 +534,16 @@ pub(crate) fn evaluate_walk<
         // step runs 12-17 % faster. With lubrication only ~12 % of the listed pairs are
         // candidates: there the branch predicts well and skips most of the copying and
         // the history reads.
+        // The lane counts live in locals: in the lanes they were reloaded after every
+        // history write (which the compiler cannot tell apart from them).
+        let (mut nc, mut nl) = (0usize, 0usize);
         for (i, q) in walk {
             if LUB {
                 hist.prefetch(q + PREFETCH_AHEAD);
             }
             let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
-            let j = pl.partner[q] as usize;
-            let dx = ctx.pos[j] + ctx.shifts[pl.shift[q] as usize] - pi;
+            let j = partner[q] as usize;
+            let dx = ctx.pos[j] + ctx.shifts[shift[q] as usize] - pi;
             let d2 = dx.norm_squared();
             let rs = ri + ctx.radius[j];
             // A NaN separation is kept in range with lubrication (its forces turn NaN and
@@ -513,34 +551,36 @@ pub(crate) fn evaluate_walk<
             let candidate = d2 < rs * rs;
             if !LUB {
                 let xi = hist.visit(q, candidate);
-                contact.write(ctx, q, i, j, dx, d2, xi);
-                contact.pairs.len += candidate as usize;
+                contact.write(nc, ctx, q, (i, j), dx, d2, xi);
+                nc += candidate as usize;
             } else if candidate {
-                contact.write(ctx, q, i, j, dx, d2, hist.candidate(q));
-                contact.pairs.len += 1;
+                contact.write(nc, ctx, q, (i, j), dx, d2, hist.candidate(q));
+                nc += 1;
             } else {
                 hist.out_of_contact(q);
             }
             // A candidate is always within h_max too, so the contact lanes never fill
             // before the lubrication lanes.
             let full = if LUB {
-                let k = lub.pairs.len;
-                lub.contact[k] = if candidate {
-                    (contact.pairs.len - 1) as u8
+                lub.contact[nl] = if candidate {
+                    (nc - 1) as u8
                 } else {
                     NO_CONTACT
                 };
-                lub.pairs.write(ctx, q, i, j, dx, d2);
+                lub.pairs.write(nl, ctx, q, i, j, dx, d2);
                 let beyond = d2 >= (rs + h_max) * (rs + h_max);
-                lub.pairs.len += (!beyond) as usize;
-                lub.pairs.len == LANES
+                nl += (!beyond) as usize;
+                nl == LANES
             } else {
-                contact.pairs.len == LANES
+                nc == LANES
             };
             if full {
+                (contact.pairs.len, lub.pairs.len) = (nc, nl);
                 flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
+                (nc, nl) = (0, 0);
             }
         }
+        (contact.pairs.len, lub.pairs.len) = (nc, nl);
         flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
     }
 }
@@ -565,7 +605,7 @@ impl std::fmt::Debug for KernelLanes {
     }
 }
 
-fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, Vec3, Vec3)>(
+fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>(
     ctx: &PairCtx,
     contact: &mut ContactLanes,
     lub: &mut LubricationLanes,
@@ -589,21 +629,24 @@ fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, Vec3, Vec3
             }
             let p = &l.pairs;
             let nxft = get3(&l.n, k).cross(&ft);
-            emit(p.q[k] as usize, p.i[k] as usize, p.j[k] as usize, f, nxft);
+            let load = PairLoad {
+                force: f,
+                torque_i: p.ri[k] * nxft,
+                torque_j: p.rj[k] * nxft,
+            };
+            emit(p.q[k] as usize, p.i[k] as usize, p.j[k] as usize, load);
         }
         lub.pairs.len = 0;
     } else {
         for k in 0..c.pairs.len {
             if c.overlap[k] > 0.0 {
                 let p = &c.pairs;
-                let nxft = get3(&c.n, k).cross(&get3(&c.tangential, k));
-                emit(
-                    p.q[k] as usize,
-                    p.i[k] as usize,
-                    p.j[k] as usize,
-                    get3(&c.force, k),
-                    nxft,
-                );
+                let load = PairLoad {
+                    force: get3(&c.force, k),
+                    torque_i: get3(&c.torque_i, k),
+                    torque_j: get3(&c.torque_j, k),
+                };
+                emit(p.q[k] as usize, p.i[k] as usize, p.j[k] as usize, load);
             }
         }
     }

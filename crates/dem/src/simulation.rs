@@ -486,7 +486,8 @@ impl Simulation {
                 &mut torque,
             );
         } else {
-            let radius = ctx.radius;
+            // Cut to one length: one bounds check per sphere covers its force and torque.
+            let (force, torque) = (&mut force[..n], &mut torque[..n]);
             evaluate_rows::<LUB, _>(
                 &ctx,
                 &self.pairs,
@@ -496,11 +497,11 @@ impl Simulation {
                 &mut hist,
                 &mut maybe_hist,
                 0,
-                |_, i, j, f, nxft| {
-                    force[i] += f;
-                    force[j] -= f;
-                    torque[i] += radius[i] * nxft;
-                    torque[j] += radius[j] * nxft;
+                |_, i, j, load| {
+                    force[i] += load.force;
+                    force[j] -= load.force;
+                    torque[i] += load.torque_i;
+                    torque[j] += load.torque_j;
                 },
             );
         }
