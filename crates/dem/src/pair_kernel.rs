@@ -166,20 +166,29 @@ struct PairLanes {
 }
 
 impl PairLanes {
-    /// Fill lane k with pair q (it is kept only if the caller then counts it: `len`).
+    /// Fill lane k with pair q's indices and separation (it is kept only if the caller
+    /// then counts it: `len`). The rest is gathered for the kept lanes only: see `gather`.
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn write(&mut self, k: usize, ctx: &PairCtx, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
-        let (ri, rj) = (ctx.radius[i], ctx.radius[j]);
+    fn write(&mut self, k: usize, q: usize, i: usize, j: usize, dx: Vec3, d2: f64) {
         self.q[k] = q as u32;
         self.i[k] = i as u32;
         self.j[k] = j as u32;
         set3(&mut self.dx, k, dx);
         self.d2[k] = d2;
-        self.ri[k] = ri;
-        self.rj[k] = rj;
-        set3(&mut self.vd, k, ctx.vel[i] - ctx.vel[j]);
-        set3(&mut self.ws, k, ri * ctx.omega[i] + rj * ctx.omega[j]);
+    }
+
+    /// The radii and velocities of the kept lanes' spheres. (Gathered here rather than
+    /// while walking: a third of the walked pairs are not kept.)
+    #[inline(always)]
+    fn gather(&mut self, ctx: &PairCtx) {
+        for k in 0..self.len.min(LANES) {
+            let (i, j) = (self.i[k] as usize, self.j[k] as usize);
+            let (ri, rj) = (ctx.radius[i], ctx.radius[j]);
+            self.ri[k] = ri;
+            self.rj[k] = rj;
+            set3(&mut self.vd, k, ctx.vel[i] - ctx.vel[j]);
+            set3(&mut self.ws, k, ri * ctx.omega[i] + rj * ctx.omega[j]);
+        }
     }
 
     /// Distance, unit normal i -> j and contact-point relative velocity of lane k.
@@ -219,28 +228,31 @@ struct ContactLanes {
 
 impl ContactLanes {
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn write(
-        &mut self,
-        k: usize,
-        ctx: &PairCtx,
-        q: usize,
-        (i, j): (usize, usize),
-        dx: Vec3,
-        d2: f64,
-        xi: Vec3,
-    ) {
-        self.pairs.write(k, ctx, q, i, j, dx, d2);
-        self.kn[k] = ctx.kn[q];
-        self.sqrt_mk[k] = ctx.sqrt_mk[q];
+    fn write(&mut self, k: usize, q: usize, (i, j): (usize, usize), dx: Vec3, d2: f64, xi: Vec3) {
+        self.pairs.write(k, q, i, j, dx, d2);
         set3(&mut self.hist, k, xi);
+    }
+
+    /// Everything else the law reads, for the kept lanes.
+    #[inline(always)]
+    fn gather(&mut self, ctx: &PairCtx) {
+        self.pairs.gather(ctx);
+        for k in 0..self.pairs.len.min(LANES) {
+            let q = self.pairs.q[k] as usize;
+            self.kn[k] = ctx.kn[q];
+            self.sqrt_mk[k] = ctx.sqrt_mk[q];
+        }
         if ctx.uniform_law.is_none() {
-            let law = ctx.table[ctx.material[i] as usize * ctx.nm + ctx.material[j] as usize].law();
-            self.alpha_n[k] = law.alpha_n;
-            self.kt_over_kn[k] = law.kt_over_kn;
-            self.alpha_t_sqrt_ratio[k] = law.alpha_t_sqrt_ratio;
-            self.friction[k] = law.friction;
-            self.clamp[k] = if law.clamp_normal { 1.0 } else { 0.0 };
+            for k in 0..self.pairs.len.min(LANES) {
+                let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+                let law =
+                    ctx.table[ctx.material[i] as usize * ctx.nm + ctx.material[j] as usize].law();
+                self.alpha_n[k] = law.alpha_n;
+                self.kt_over_kn[k] = law.kt_over_kn;
+                self.alpha_t_sqrt_ratio[k] = law.alpha_t_sqrt_ratio;
+                self.friction[k] = law.friction;
+                self.clamp[k] = if law.clamp_normal { 1.0 } else { 0.0 };
+            }
         }
     }
 }
@@ -551,10 +563,10 @@ pub(crate) fn evaluate_walk<
             let candidate = d2 < rs * rs;
             if !LUB {
                 let xi = hist.visit(q, candidate);
-                contact.write(nc, ctx, q, (i, j), dx, d2, xi);
+                contact.write(nc, q, (i, j), dx, d2, xi);
                 nc += candidate as usize;
             } else if candidate {
-                contact.write(nc, ctx, q, (i, j), dx, d2, hist.candidate(q));
+                contact.write(nc, q, (i, j), dx, d2, hist.candidate(q));
                 nc += 1;
             } else {
                 hist.out_of_contact(q);
@@ -567,7 +579,7 @@ pub(crate) fn evaluate_walk<
                 } else {
                     NO_CONTACT
                 };
-                lub.pairs.write(nl, ctx, q, i, j, dx, d2);
+                lub.pairs.write(nl, q, i, j, dx, d2);
                 let beyond = d2 >= (rs + h_max) * (rs + h_max);
                 nl += (!beyond) as usize;
                 nl == LANES
@@ -612,12 +624,14 @@ fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>
     hist: &mut H,
     emit: &mut E,
 ) {
+    contact.gather(ctx);
     with_widest_vectors(contact, (ctx.dt, ctx.uniform_law));
     let c = &*contact;
     for k in 0..c.pairs.len {
         hist.store(c.pairs.q[k] as usize, get3(&c.hist, k));
     }
     if LUB {
+        lub.pairs.gather(ctx);
         with_widest_vectors(lub, ctx.lubrication.unwrap());
         let l = &*lub;
         for k in 0..l.pairs.len {
