@@ -498,10 +498,15 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
     emit: E,
 ) {
     let pairs = pl.row_start[rows.start] as usize..pl.row_start[rows.end] as usize;
-    let walk = pairs.map(|q| (owner[q] as usize, q));
+    let walk = owner[pairs.clone()]
+        .iter()
+        .zip(pairs)
+        .map(|(&i, q)| (i as usize, q));
+    // One length for both, so one bounds check covers a pair's history and flag.
+    let len = hist.len();
     let mut own = OwnHistories {
         hist,
-        maybe_hist,
+        maybe_hist: &mut maybe_hist[..len],
         base,
     };
     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);

@@ -283,8 +283,13 @@ impl Simulation {
                 .zip(p.group.par_chunks(CHUNK))
                 .zip(self.neighbours.ref_pos.par_chunks(CHUNK))
                 .map(|(((((((((v, w), x), f), t), im), ii), m), grp), x0)| {
+                    // Every slice cut to one length: one bounds check covers them all.
+                    let len = v.len();
+                    let (w, x, f, t) = (&mut w[..len], &mut x[..len], &mut f[..len], &mut t[..len]);
+                    let (im, ii, m, grp, x0) =
+                        (&im[..len], &ii[..len], &m[..len], &grp[..len], &x0[..len]);
                     let mut far = false;
-                    for k in 0..v.len() {
+                    for k in 0..len {
                         if grp[k] == FREE {
                             v[k] += (h * im[k]) * f[k];
                             w[k] += (h * ii[k]) * t[k];
@@ -336,8 +341,11 @@ impl Simulation {
                 .zip(p.group.par_chunks(CHUNK))
                 .enumerate()
                 .filter_map(|(c, ((((((v, w), f), t), im), ii), g))| {
+                    let len = v.len();
+                    let (w, f, t) = (&mut w[..len], &f[..len], &t[..len]);
+                    let (im, ii, g) = (&im[..len], &ii[..len], &g[..len]);
                     let mut first_bad = None;
-                    for k in 0..v.len() {
+                    for k in 0..len {
                         if g[k] == FREE {
                             v[k] += (h * im[k]) * f[k];
                             w[k] += (h * ii[k]) * t[k];
