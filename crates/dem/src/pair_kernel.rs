@@ -1,20 +1,25 @@
 //! The pair-force kernel: every listed pair, in list order, evaluated in blocks of
 //! [`LANES`] pairs held as struct-of-arrays, so the laws' arithmetic runs as vector loops.
 //!
-//! Per block: (1) a scalar pass walks the list, computes each pair's separation and copies
-//! what the laws need for the pairs in range into lanes (contact candidates into the
-//! contact lanes; with lubrication, every pair within h_max into the lubrication lanes);
-//! (2) branch-free loops over the lanes evaluate Hertz-Mindlin ([`hertz_mindlin`]) and the
-//! lubrication law (split around the logarithm, which stays a scalar libm call so results
-//! match the scalar formula); (3) a scalar pass hands each pair's force and n x F_t, in
-//! list order, to the caller (a scatter; on several threads one per block of particles,
-//! see `block_assembly`).
+//! Per block: (1) a scalar pass walks the list in one flat loop over pairs, computes each
+//! pair's separation and writes the contact candidates (centre distance below r_i + r_j)
+//! into the contact lanes (dry: branch-free, every pair is written and counted only if it
+//! is a candidate) and, with lubrication, every pair within h_max into the lubrication
+//! lanes; (2) the kept lanes gather what the laws read (radii, velocities, k_n, the law);
+//! (3) branch-free loops over the lanes evaluate Hertz-Mindlin ([`hertz_mindlin`]) with
+//! the torques, and the lubrication law (split around the logarithm, which stays a scalar
+//! libm call so results match the scalar formula); (4) a scalar pass hands each pair's
+//! force and torques, in list order, to the caller (a scatter; on several threads one per
+//! block of particles, see `block_assembly`).
 //!
 //! The laws are the same functions the walls and the diagnostics call, with the same
 //! arithmetic per pair, so results are bit-identical to evaluating pair by pair (the
 //! engine's checksum tests and `dem bench`'s `state_checksum` hold this). Why blocks and not
 //! a scalar loop: the scalar loop was bound by ~150 dependent floating-point operations
 //! per contact (perf: 84 % of the dry step); lanes let the compiler use the vector units.
+//! Why branch-free and flat: the in-contact test is a coin flip on a packed bed, and a
+//! loop per row mispredicts its exit; as branches they cost ~2.8 mispredictions per
+//! particle-step (callgrind) and 12-17 % of the dry step.
 use crate::hertz_mindlin::{hertz_mindlin, ContactLaw, ContactState};
 use crate::lubrication::{
     force_from, normal_and_tangential, LubricationLaw, Viscosity, ViscositySource,
