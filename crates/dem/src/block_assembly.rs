@@ -19,7 +19,9 @@
 //! evaluating the pairs (measured 1.08x on two threads at 20,000 spheres); here the extra
 //! work is the cross pairs, a few percent of the list.
 use crate::neighbour::PairList;
-use crate::pair_kernel::{evaluate_rows, evaluate_walk, KernelLanes, PairCtx, ReadHistories};
+use crate::pair_kernel::{
+    evaluate_rows, evaluate_walk, KernelLanes, PairCtx, ReadHistories, WalkPair,
+};
 use crate::simulation::split_at_bounds;
 use crate::Vec3;
 use rayon::prelude::*;
@@ -106,7 +108,12 @@ impl Blocks {
                 .zip(&mut *lanes)
                 .for_each(|((stash, cross), lanes)| {
                     stash.clear();
-                    let walk = cross.iter().map(|&(i, q)| (i as usize, q as usize));
+                    let walk = cross.iter().map(|&(i, q)| WalkPair {
+                        i: i as usize,
+                        q: q as usize,
+                        j: pl.partner[q as usize] as usize,
+                        shift: pl.shift[q as usize],
+                    });
                     let mut h = ReadHistories(read);
                     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, lanes, |q, _, j, load| {
                         stash.push(Reaction {

@@ -503,10 +503,19 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
     emit: E,
 ) {
     let pairs = pl.row_start[rows.start] as usize..pl.row_start[rows.end] as usize;
-    let walk = owner[pairs.clone()]
-        .iter()
-        .zip(pairs)
-        .map(|(&i, q)| (i as usize, q));
+    let (i, j, s) = (
+        &owner[pairs.clone()],
+        &pl.partner[pairs.clone()],
+        &pl.shift[pairs.clone()],
+    );
+    let walk = pairs
+        .zip(i.iter().zip(j).zip(s))
+        .map(|(q, ((&i, &j), &s))| WalkPair {
+            i: i as usize,
+            q,
+            j: j as usize,
+            shift: s,
+        });
     // One length for both, so one bounds check covers a pair's history and flag.
     let len = hist.len();
     let mut own = OwnHistories {
@@ -517,7 +526,17 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
 }
 
-/// Evaluate the pairs `walk` yields, as (first particle i, pair q), in order.
+/// One pair as the walk meets it: list index q, its row's particle i, partner j and the
+/// partner's image (index into the shift table).
+#[derive(Clone, Copy)]
+pub(crate) struct WalkPair {
+    pub i: usize,
+    pub q: usize,
+    pub j: usize,
+    pub shift: u8,
+}
+
+/// Evaluate the pairs `walk` yields, in order.
 /// `emit(q, i, j, load)` is called, in walk order, for every pair on which something acts.
 #[inline(never)]
 pub(crate) fn evaluate_walk<
@@ -527,7 +546,7 @@ pub(crate) fn evaluate_walk<
 >(
     ctx: &PairCtx,
     pl: &PairList,
-    walk: impl Iterator<Item = (usize, usize)>,
+    walk: impl Iterator<Item = WalkPair>,
     hist: &mut H,
     lanes: &mut KernelLanes,
     mut emit: E,
@@ -546,7 +565,6 @@ pub(crate) fn evaluate_walk<
             sqrt_mk: &ctx.sqrt_mk[..np],
             ..*ctx
         };
-        let (partner, shift) = (&pl.partner[..np], &pl.shift[..np]);
         let (contact, lub) = &mut *lanes.0;
         let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
         // One flat loop over pairs (a loop per row mispredicted its exit, ~1.1 per
@@ -559,13 +577,12 @@ pub(crate) fn evaluate_walk<
         // The lane counts live in locals: in the lanes they were reloaded after every
         // history write (which the compiler cannot tell apart from them).
         let (mut nc, mut nl) = (0usize, 0usize);
-        for (i, q) in walk {
+        for WalkPair { i, q, j, shift } in walk {
             if LUB {
                 hist.prefetch(q + PREFETCH_AHEAD);
             }
             let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
-            let j = partner[q] as usize;
-            let dx = ctx.pos[j] + ctx.shifts[shift[q] as usize] - pi;
+            let dx = ctx.pos[j] + ctx.shifts[shift as usize] - pi;
             let d2 = dx.norm_squared();
             let rs = ri + ctx.radius[j];
             // A NaN separation is kept in range with lubrication (its forces turn NaN and

@@ -587,18 +587,25 @@ impl Simulation {
                 for (w, pl) in placed.iter().enumerate() {
                     let rad = &radius[span.clone()];
                     pl.collect_near(&pos[span.clone()], rad, reach, &mut near);
-                    let mut next = near.iter().peekable();
-                    for k in 0..fc.len() {
+                    // Spheres away from the wall: their histories are zero from now on.
+                    let clear_between = |hc: &mut [Vec3], from: usize, to: usize| {
+                        if from < to {
+                            let stride = hc[from * nw + w..].iter_mut().step_by(nw);
+                            stride.take(to - from).for_each(clear);
+                        }
+                    };
+                    let mut done = 0;
+                    for &(k, tch) in &near {
+                        let k = k as usize;
+                        clear_between(hc, done, k);
+                        done = k + 1;
                         let i = span.start + k;
                         let xi = &mut hc[k * nw + w];
                         // Members of rigid groups meet walls through their body only.
-                        let Some(&(_, tch)) = next
-                            .next_if(|(m, _)| *m as usize == k)
-                            .filter(|_| group[i] == FREE)
-                        else {
+                        if group[i] != FREE {
                             clear(xi);
                             continue;
-                        };
+                        }
                         let r = rad[k];
                         let v_wall = walls[w].body.point_velocity(&tch.point, t);
                         let v_rel = vel[i] + (r * omega[i]).cross(&tch.n) - v_wall;
@@ -631,6 +638,7 @@ impl Simulation {
                         tc[k] += r * tch.n.cross(&ft);
                         sum[w] -= f;
                     }
+                    clear_between(hc, done, fc.len());
                 }
                 sum
             })
