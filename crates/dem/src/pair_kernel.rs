@@ -551,77 +551,75 @@ pub(crate) fn evaluate_walk<
     lanes: &mut KernelLanes,
     mut emit: E,
 ) {
-    {
-        // The per-particle and per-pair slices cut to one length each, so that one bounds
-        // check covers all of a particle's (or pair's) reads.
-        let (n, np) = (ctx.pos.len(), pl.partner.len());
-        let ctx = &PairCtx {
-            pos: &ctx.pos[..n],
-            vel: &ctx.vel[..n],
-            omega: &ctx.omega[..n],
-            radius: &ctx.radius[..n],
-            material: &ctx.material[..n],
-            kn: &ctx.kn[..np],
-            sqrt_mk: &ctx.sqrt_mk[..np],
-            ..*ctx
-        };
-        let (contact, lub) = &mut *lanes.0;
-        let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
-        // One flat loop over pairs (a loop per row mispredicted its exit, ~1.1 per
-        // particle-step, callgrind). Dry, every pair is written into the next contact lane
-        // and kept (the lane count moves on) if it is a candidate: ~65 % are, and as a
-        // branch that test mispredicted ~1.7 times per particle-step; branch-free, the dry
-        // step runs 12-17 % faster. With lubrication only ~12 % of the listed pairs are
-        // candidates: there the branch predicts well and skips most of the copying and
-        // the history reads.
-        // The lane counts live in locals: in the lanes they were reloaded after every
-        // history write (which the compiler cannot tell apart from them).
-        let (mut nc, mut nl) = (0usize, 0usize);
-        for WalkPair { i, q, j, shift } in walk {
-            if LUB {
-                hist.prefetch(q + PREFETCH_AHEAD);
-            }
-            let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
-            let dx = ctx.pos[j] + ctx.shifts[shift as usize] - pi;
-            let d2 = dx.norm_squared();
-            let rs = ri + ctx.radius[j];
-            // A NaN separation is kept in range with lubrication (its forces turn NaN and
-            // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
-            let candidate = d2 < rs * rs;
-            if !LUB {
-                let xi = hist.visit(q, candidate);
-                contact.write(nc, q, (i, j), dx, d2, xi);
-                nc += candidate as usize;
-            } else if candidate {
-                contact.write(nc, q, (i, j), dx, d2, hist.candidate(q));
-                nc += 1;
-            } else {
-                hist.out_of_contact(q);
-            }
-            // A candidate is always within h_max too, so the contact lanes never fill
-            // before the lubrication lanes.
-            let full = if LUB {
-                lub.contact[nl] = if candidate {
-                    (nc - 1) as u8
-                } else {
-                    NO_CONTACT
-                };
-                lub.pairs.write(nl, q, i, j, dx, d2);
-                let beyond = d2 >= (rs + h_max) * (rs + h_max);
-                nl += (!beyond) as usize;
-                nl == LANES
-            } else {
-                nc == LANES
-            };
-            if full {
-                (contact.pairs.len, lub.pairs.len) = (nc, nl);
-                flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
-                (nc, nl) = (0, 0);
-            }
+    // The per-particle and per-pair slices cut to one length each, so that one bounds
+    // check covers all of a particle's (or pair's) reads.
+    let (n, np) = (ctx.pos.len(), pl.partner.len());
+    let ctx = &PairCtx {
+        pos: &ctx.pos[..n],
+        vel: &ctx.vel[..n],
+        omega: &ctx.omega[..n],
+        radius: &ctx.radius[..n],
+        material: &ctx.material[..n],
+        kn: &ctx.kn[..np],
+        sqrt_mk: &ctx.sqrt_mk[..np],
+        ..*ctx
+    };
+    let (contact, lub) = &mut *lanes.0;
+    let h_max = ctx.lubrication.map_or(0.0, |l| l.h_max_m);
+    // One flat loop over pairs (a loop per row mispredicted its exit, ~1.1 per
+    // particle-step, callgrind). Dry, every pair is written into the next contact lane
+    // and kept (the lane count moves on) if it is a candidate: ~65 % are, and as a
+    // branch that test mispredicted ~1.7 times per particle-step; branch-free, the dry
+    // step runs 12-17 % faster. With lubrication only ~12 % of the listed pairs are
+    // candidates: there the branch predicts well and skips most of the copying and
+    // the history reads.
+    // The lane counts live in locals: in the lanes they were reloaded after every
+    // history write (which the compiler cannot tell apart from them).
+    let (mut nc, mut nl) = (0usize, 0usize);
+    for WalkPair { i, q, j, shift } in walk {
+        if LUB {
+            hist.prefetch(q + PREFETCH_AHEAD);
         }
-        (contact.pairs.len, lub.pairs.len) = (nc, nl);
-        flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
+        let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
+        let dx = ctx.pos[j] + ctx.shifts[shift as usize] - pi;
+        let d2 = dx.norm_squared();
+        let rs = ri + ctx.radius[j];
+        // A NaN separation is kept in range with lubrication (its forces turn NaN and
+        // the speed guard stops the run) and out of contact (as d < r_i + r_j is).
+        let candidate = d2 < rs * rs;
+        if !LUB {
+            let xi = hist.visit(q, candidate);
+            contact.write(nc, q, (i, j), dx, d2, xi);
+            nc += candidate as usize;
+        } else if candidate {
+            contact.write(nc, q, (i, j), dx, d2, hist.candidate(q));
+            nc += 1;
+        } else {
+            hist.out_of_contact(q);
+        }
+        // A candidate is always within h_max too, so the contact lanes never fill
+        // before the lubrication lanes.
+        let full = if LUB {
+            lub.contact[nl] = if candidate {
+                (nc - 1) as u8
+            } else {
+                NO_CONTACT
+            };
+            lub.pairs.write(nl, q, i, j, dx, d2);
+            let beyond = d2 >= (rs + h_max) * (rs + h_max);
+            nl += (!beyond) as usize;
+            nl == LANES
+        } else {
+            nc == LANES
+        };
+        if full {
+            (contact.pairs.len, lub.pairs.len) = (nc, nl);
+            flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
+            (nc, nl) = (0, 0);
+        }
     }
+    (contact.pairs.len, lub.pairs.len) = (nc, nl);
+    flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
 }
 
 /// A block's lanes (~30 KiB), made once per thread's block and handed to every walk: small

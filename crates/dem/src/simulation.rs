@@ -578,15 +578,15 @@ impl Simulation {
             .zip(p.torque.par_chunks_mut(CHUNK))
             .zip(self.wall_hist.par_chunks_mut(CHUNK * nw))
             .enumerate()
-            .map(|(c, ((fc, tc), hc))| {
+            // The near-sphere list is reused from chunk to chunk of one rayon job.
+            .map_init(Vec::new, |near, (c, ((fc, tc), hc))| {
                 let mut sum = vec![Vec3::zeros(); nw];
                 let span = c * CHUNK..c * CHUNK + fc.len();
                 // Wall by wall: a sphere's force still receives the walls in order, and each
                 // wall's sum the spheres in order, so the bits are those of sphere by sphere.
-                let mut near = Vec::new();
                 for (w, pl) in placed.iter().enumerate() {
                     let rad = &radius[span.clone()];
-                    pl.collect_near(&pos[span.clone()], rad, reach, &mut near);
+                    pl.collect_near(&pos[span.clone()], rad, reach, near);
                     // Spheres away from the wall: their histories are zero from now on.
                     let clear_between = |hc: &mut [Vec3], from: usize, to: usize| {
                         if from < to {
@@ -595,7 +595,7 @@ impl Simulation {
                         }
                     };
                     let mut done = 0;
-                    for &(k, tch) in &near {
+                    for &(k, tch) in near.iter() {
                         let k = k as usize;
                         clear_between(hc, done, k);
                         done = k + 1;
