@@ -1,7 +1,7 @@
 # Two-scale asphalt compaction: build, test and benchmark targets. `make help` lists them.
 CARGO ?= cargo
 
-.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test lint bench validate validate-coarse examples build clean
+.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test stress lint bench validate validate-coarse examples build clean
 
 # The pipeline's knobs (make VAR=value): the config, its preset (quick: minutes; paper: the
 # full sweep and the 150 mm mould, hours), where results go, the binaries, how many
@@ -77,6 +77,21 @@ examples: build ## Run every scene in examples/ into results/examples/NAME/
 
 test: ## The test suite, release mode (unit, physics and end-to-end tests)
 	$(CARGO) test --release --workspace
+
+# The fuzzers run 256 cases per parser in `make test` (seed 1); `make stress` runs
+# STRESS_CASES from STRESS_SEED.
+STRESS_CASES ?= 100000
+STRESS_SEED ?= 2
+STRESS = $(RESULTS)/stress
+
+stress: ## Issue 9's stress suite at full size (parser fuzzing at STRESS_CASES per parser, bad inputs, the stability matrix) into RESULTS/stress/ (~25 min)
+	@mkdir -p $(STRESS)
+	@# The log is written whole (header, then the test output) and keeps the exit status.
+	@PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED) $(CARGO) test --release -p stress > $(STRESS)/stress.log.part 2>&1; rc=$$?; \
+	  cat $(STRESS)/stress.log.part; \
+	  { echo "# make stress, $$(date -u +%FT%TZ), commit $$(git rev-parse --short HEAD 2>/dev/null), PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED), exit $$rc"; \
+	    cat $(STRESS)/stress.log.part; } > $(STRESS)/stress.log && rm $(STRESS)/stress.log.part; exit $$rc
+	$(BIN)/stress-matrix --out $(STRESS)
 
 lint: ## rustfmt check and clippy with warnings as errors
 	$(CARGO) fmt --all -- --check

@@ -39,9 +39,14 @@ impl FitSection {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        let c: ConfigFile = toml::from_str(&text).map_err(|e| {
-            FitError::Refused(format!("config {}: [fit]: {}", path.display(), e.message()))
-        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// The `[fit]` section of a config's text; `origin` names it in messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self> {
+        // The whole message: its excerpt of the document shows the offending key.
+        let c: ConfigFile = toml::from_str(text)
+            .map_err(|e| FitError::Refused(format!("config {origin}: [fit]: {e}")))?;
         Ok(c.fit.unwrap_or_default())
     }
 

@@ -106,7 +106,7 @@ fn fit_writes_everything_and_audit_passes_then_catches_edits() {
     let a = run(&["audit", closure.to_str().unwrap()]);
     assert!(!a.status.success());
     assert!(
-        text(&a).contains("MISMATCH") && text(&a).contains("content hash"),
+        text(&a).contains("MISMATCH") && text(&a).contains("content_sha256"),
         "{}",
         text(&a)
     );

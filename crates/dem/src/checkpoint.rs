@@ -7,7 +7,8 @@ use crate::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-const MAGIC: &str = "dem-checkpoint-v1";
+// v2: the simulation carries its overlap guard (max_overlap_fraction).
+const MAGIC: &str = "dem-checkpoint-v2";
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct StreamState {

@@ -12,10 +12,14 @@ pub enum DemError {
     /// The requested time step is above the stability limit.
     #[error(
         "time step dt_s = {dt_s:.4e} s is above the stability limit {limit_s:.4e} s \
-         (Rayleigh limit {rayleigh_s:.4e} s, Hertz limit {hertz_s:.4e} s, lubrication limit {lubrication_s:.4e} s)"
+         (Rayleigh limit {rayleigh_s:.4e} s, Hertz limit {hertz_s:.4e} s x 0.5 for damped \
+         contacts in a packing, lubrication limit {lubrication_s:.4e} s; the Hertz and \
+         lubrication limits at impact speed {impact_speed_m_s:.4e} m/s, \
+         time.max_impact_speed_m_s or twice the fastest initial speed)"
     )]
     TimeStep {
         dt_s: f64,
+        impact_speed_m_s: f64,
         limit_s: f64,
         rayleigh_s: f64,
         hertz_s: f64,

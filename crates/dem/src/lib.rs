@@ -25,6 +25,7 @@ pub mod lubrication;
 pub mod material;
 pub mod neighbour;
 pub mod output;
+pub mod overlap_guard;
 pub mod packing;
 pub mod pair_kernel;
 pub mod particles;

@@ -162,6 +162,10 @@ pub struct ContactSpec {
     /// A free particle faster than this stops the run with a diagnostic.
     #[serde(default = "default_max_speed")]
     pub max_speed_m_s: f64,
+    /// An overlap deeper than this fraction of the smaller diameter, during the run, stops
+    /// it with a diagnostic (checked every 64 steps).
+    #[serde(default = "default_max_overlap")]
+    pub max_overlap_fraction: f64,
 }
 
 fn default_skin() -> f64 {
@@ -173,6 +177,9 @@ fn default_overlap() -> f64 {
 fn default_max_speed() -> f64 {
     100.0
 }
+fn default_max_overlap() -> f64 {
+    crate::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION
+}
 
 impl Default for ContactSpec {
     fn default() -> Self {
@@ -181,6 +188,7 @@ impl Default for ContactSpec {
             damping: DampingModel::default(),
             max_initial_overlap_fraction: default_overlap(),
             max_speed_m_s: default_max_speed(),
+            max_overlap_fraction: default_max_overlap(),
         }
     }
 }
@@ -477,6 +485,29 @@ impl Scene {
         if c.max_speed_m_s.is_nan() || c.max_speed_m_s <= 0.0 {
             return Err(DemError::invalid("contact.max_speed_m_s", "must be > 0"));
         }
+        let (lo, hi) = (c.max_initial_overlap_fraction, c.max_overlap_fraction);
+        if !(hi > 0.0 && hi <= 1.0 && hi >= lo) {
+            return Err(DemError::invalid(
+                "contact.max_overlap_fraction",
+                format!("must be in [contact.max_initial_overlap_fraction = {lo}, 1], got {hi}"),
+            ));
+        }
+
+        // A sphere starting faster than the speed guard would stop the run at its first step.
+        let below_speed_guard = |v: &[f64; 3], f: &str| {
+            let s = Vec3::from(*v).norm();
+            if s <= c.max_speed_m_s {
+                Ok(())
+            } else {
+                Err(DemError::invalid(
+                    f,
+                    format!(
+                        "speed {s:e} m/s is above contact.max_speed_m_s = {}",
+                        c.max_speed_m_s
+                    ),
+                ))
+            }
+        };
 
         // Rigid groups, then particles.
         let mut groups = Vec::new();
@@ -514,6 +545,10 @@ impl Scene {
         };
         for (k, ps) in self.particle.iter().enumerate() {
             let field = format!("particle[{k}]");
+            finite3(&ps.pos_m, &format!("{field}.pos_m"))?;
+            finite3(&ps.vel_m_s, &format!("{field}.vel_m_s"))?;
+            below_speed_guard(&ps.vel_m_s, &format!("{field}.vel_m_s"))?;
+            finite3(&ps.omega_rad_s, &format!("{field}.omega_rad_s"))?;
             let material = self.material_index(&ps.material, &format!("{field}.material"))?;
             let mut group = self.group_index(&ps.group, &format!("{field}.group"))?;
             if ps.fixed {
@@ -550,6 +585,10 @@ impl Scene {
         }
         for (k, pk) in self.packing.iter().enumerate() {
             let field = format!("packing[{k}]");
+            finite3(&pk.box_lo_m, &format!("{field}.box_lo_m"))?;
+            finite3(&pk.box_hi_m, &format!("{field}.box_hi_m"))?;
+            finite3(&pk.velocity_m_s, &format!("{field}.velocity_m_s"))?;
+            below_speed_guard(&pk.velocity_m_s, &format!("{field}.velocity_m_s"))?;
             pk.diameter.validate(&format!("{field}.diameter"))?;
             let material = self.material_index(&pk.material, &format!("{field}.material"))?;
             let group = self.group_index(&pk.group, &format!("{field}.group"))?;
@@ -713,6 +752,7 @@ impl Scene {
             c.skin_m,
             c.max_speed_m_s,
         );
+        sim.max_overlap_fraction = c.max_overlap_fraction;
         let inputs_sha256 = match lubrication {
             Some((law, inputs)) => {
                 sim.set_lubrication(law);
@@ -743,21 +783,23 @@ impl Scene {
                         format!("must be > 0, got {dt}"),
                     ));
                 }
-                if dt > lim.limit_s() {
-                    return Err(DemError::TimeStep {
-                        dt_s: dt,
-                        limit_s: lim.limit_s(),
-                        rayleigh_s: lim.rayleigh_s,
-                        hertz_s: lim.hertz_s,
-                        lubrication_s: lim.lubrication_s,
-                    });
-                }
                 dt
             }
             // The safety factor resolves contacts; the lubrication bound is a hard
             // stability limit and is used as it is.
             None => (t.dt_safety * lim.rayleigh_s.min(lim.hertz_s)).min(lim.lubrication_s),
         };
+        // Either way (dt_safety above 0.5 where the Hertz limit binds), not above the limit.
+        if dt > lim.limit_s() {
+            return Err(DemError::TimeStep {
+                dt_s: dt,
+                impact_speed_m_s: v_impact,
+                limit_s: lim.limit_s(),
+                rayleigh_s: lim.rayleigh_s,
+                hertz_s: lim.hertz_s,
+                lubrication_s: lim.lubrication_s,
+            });
+        }
         sim.dt = dt;
         if let Some((a, b, ov)) = sim.max_pair_overlap() {
             if ov > c.max_initial_overlap_fraction {

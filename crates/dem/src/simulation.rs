@@ -44,6 +44,9 @@ pub struct Simulation {
     pub wall_hist: Vec<Vec3>,
     /// A free particle faster than this stops the run.
     pub max_speed_m_s: f64,
+    /// An overlap deeper than this fraction of the smaller diameter stops the run
+    /// (`overlap_guard.rs`).
+    pub max_overlap_fraction: f64,
     /// Lubrication by an interstitial fluid or coating; None for a dry scene.
     pub lubrication: Option<LubricationLaw>,
     /// Mechanical energy at t = 0 (for the dissipation balance).
@@ -158,6 +161,7 @@ impl Simulation {
             pairs: PairList::default(),
             wall_hist: Vec::new(),
             max_speed_m_s,
+            max_overlap_fraction: crate::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
             lubrication: None,
             initial_energy_j: 0.0,
             scratch: Scratch::default(),
@@ -394,6 +398,9 @@ impl Simulation {
                     message: format!("body `{}` has a non-finite force or velocity", b.name),
                 });
             }
+        }
+        if self.step % crate::overlap_guard::GUARD_EVERY_STEPS == 0 {
+            self.check_overlaps()?;
         }
         Ok(())
     }

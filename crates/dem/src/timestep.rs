@@ -8,7 +8,10 @@
 //!
 //! - Lubrication (when a fluid is present): the explicit-damper limit of [`lubrication_step`].
 //!
-//! The stability limit is the smallest of these; a requested dt above it is refused.
+//! The stability limit is the smallest of the Rayleigh limit, [`HERTZ_NETWORK_FACTOR`] x
+//! the Hertz limit and the lubrication limit; a time step above it is refused, whether given
+//! as `dt_s` or as `dt_safety` x min(Rayleigh, Hertz) (what `dt_safety` scales is unchanged,
+//! so every scene at dt_safety <= 0.5 keeps its time step).
 use crate::material::{Material, PairConstants};
 use crate::particles::Particles;
 use serde::Serialize;
@@ -22,9 +25,19 @@ pub struct TimeStepLimits {
     pub impact_speed_m_s: f64,
 }
 
+/// 2/omega is the limit of one undamped contact. Two things lower it in a packing: the
+/// damping (the central-difference limit of a damped oscillator is
+/// (2/omega)(sqrt(1 + zeta^2) - zeta): 0.81 at restitution 0.5, 0.57 at 0.1) and a sphere's
+/// several contacts acting at once. The stability matrix (`stress-matrix`, results/stress/)
+/// measured dense sheared boxes at E = 1 and 10 MPa, where this limit binds, blowing up at
+/// 0.8-0.9 x 2/omega and running bounded up to 0.7; 0.5 keeps a margin for lower restitution.
+pub const HERTZ_NETWORK_FACTOR: f64 = 0.5;
+
 impl TimeStepLimits {
     pub fn limit_s(&self) -> f64 {
-        self.rayleigh_s.min(self.hertz_s).min(self.lubrication_s)
+        self.rayleigh_s
+            .min(HERTZ_NETWORK_FACTOR * self.hertz_s)
+            .min(self.lubrication_s)
     }
 }
 

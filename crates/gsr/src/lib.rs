@@ -24,7 +24,7 @@ pub enum GsrError {
     Invalid { field: String, message: String },
     #[error("cannot parse closure file {path}: {message}")]
     Parse { path: String, message: String },
-    #[error("closure file {path}: content hash mismatch (recorded {recorded}, computed {computed}): the file was edited after it was written")]
+    #[error("closure file {path}: `content_sha256` does not match the content (recorded {recorded}, computed {computed}): the file was edited after it was written")]
     Tampered {
         path: String,
         recorded: String,

@@ -165,6 +165,9 @@ pub struct ResolvedPoint {
     pub target_viscous_number: Option<f64>,
 }
 
+/// Largest `fine.particle_count` (see [`FineConfig::validate`]).
+pub const MAX_PARTICLE_COUNT: usize = 50_000;
+
 /// Parse `[fine]` of a pipeline config, applying `preset` if given.
 pub fn load(text: &str, preset: Option<&str>) -> Result<FineConfig> {
     let doc: toml::Table = toml::from_str(text).context("pipeline config is not valid TOML")?;
@@ -198,9 +201,14 @@ impl FineConfig {
                 bail!("fine.{f} must be finite and > 0, got {v}")
             }
         };
-        if self.particle_count < 50 {
+        // The upper bound: the rough-wall builder (cell.rs, ClearanceMap) is quadratic in
+        // the cell's area, so planning takes ~0.2 s per point at 2,000 spheres, 1.6 s at
+        // 8,000 and about a minute at 50,000; beyond, plan and run would spend hours before
+        // the first step (found by the parser fuzzer). A local builder lifts it, at the cost
+        // of new wall geometries, i.e. a model-version bump.
+        if !(50..=MAX_PARTICLE_COUNT).contains(&self.particle_count) {
             bail!(
-                "fine.particle_count must be >= 50, got {}",
+                "fine.particle_count must be in [50, {MAX_PARTICLE_COUNT}], got {}",
                 self.particle_count
             );
         }

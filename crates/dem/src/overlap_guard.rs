@@ -1,0 +1,167 @@
+//! The overlap guard (issue 9): a run whose largest overlap passes a fraction of the
+//! smaller diameter has left the regime the Hertz law describes (a material too soft for
+//! its impact speeds, a time step too long for the stiffness, a blown-up packing) and stops
+//! with a diagnostic, like the speed guard.
+//!
+//! It is checked every [`GUARD_EVERY_STEPS`] steps by one read-only pass over the pair
+//! list and the walls, outside the force kernel, so it changes no result and costs about
+//! one pair walk per 64 steps. An overlap that grows past the bound between two checks is
+//! still caught at the next one: a failing run does not heal.
+use crate::error::{DemError, Result};
+use crate::simulation::Simulation;
+
+/// Steps between two checks.
+pub const GUARD_EVERY_STEPS: u64 = 64;
+
+/// Default bound, as a fraction of the smaller diameter. The guard is for runs that went
+/// wrong, which pass any bound within steps; a sound but soft scene must get through: the
+/// compactor's small test mould (reduced stiffness, forced) reaches 0.10 and the stability
+/// matrix's 1 MPa box with 1 m/s collisions 0.16, both stable. Hertz theory stopped holding
+/// long before; the output columns (`mean_overlap_fraction`) and the drivers' own bounds
+/// (0.005 d of mean overlap) are where that is checked.
+pub const DEFAULT_MAX_OVERLAP_FRACTION: f64 = 0.25;
+
+/// The deepest overlap of a state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstOverlap {
+    /// Overlap over the smaller diameter (a wall's counts as infinitely large).
+    pub fraction: f64,
+    pub overlap_m: f64,
+    /// Particle id.
+    pub a: u32,
+    /// The other particle's id, or the wall's name.
+    pub b: String,
+}
+
+impl Simulation {
+    /// The deepest particle-particle or particle-wall overlap, relative to the smaller
+    /// diameter (None with no contact at all). Non-finite states are the speed guard's.
+    pub fn worst_overlap(&self) -> Option<WorstOverlap> {
+        let p = &self.particles;
+        let mut worst: Option<WorstOverlap> = None;
+        let mut consider = |fraction: f64, overlap_m: f64, a: u32, b: &dyn Fn() -> String| {
+            if worst.as_ref().is_none_or(|w| fraction > w.fraction) {
+                worst = Some(WorstOverlap {
+                    fraction,
+                    overlap_m,
+                    a,
+                    b: b(),
+                });
+            }
+        };
+        for (i, j, overlap) in self.pair_overlaps() {
+            let fraction = overlap / (2.0 * p.radius[i].min(p.radius[j]));
+            consider(fraction, overlap, p.id[i], &|| {
+                format!("particle {}", p.id[j])
+            });
+        }
+        for w in &self.walls {
+            let placed = w.placed(self.time);
+            for i in 0..p.len() {
+                if let Some(t) = placed.touch(&p.pos[i], p.radius[i]) {
+                    let fraction = t.overlap / (2.0 * p.radius[i]);
+                    consider(fraction, t.overlap, p.id[i], &|| {
+                        format!("wall `{}`", w.body.name)
+                    });
+                }
+            }
+        }
+        worst
+    }
+
+    /// Stop when the deepest overlap passes `max_overlap_fraction`.
+    pub(crate) fn check_overlaps(&self) -> Result<()> {
+        match self.worst_overlap() {
+            Some(w) if !(w.fraction <= self.max_overlap_fraction) => Err(DemError::Unstable {
+                step: self.step,
+                message: format!(
+                    "particle id {} and {} overlap by {:.4e} m, {:.4} of the smaller diameter \
+                     (bound contact.max_overlap_fraction = {}): the material is too soft for \
+                     the impact speeds, the time step too long, or the packing blew up",
+                    w.a, w.b, w.overlap_m, w.fraction, self.max_overlap_fraction
+                ),
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::error::DemError;
+    use crate::scene::Scene;
+
+    /// Two spheres meeting head-on at 1 m/s (examples/two_spheres.toml) reach a peak
+    /// overlap of at most 3.0e-6 m, 1.49e-3 of the diameter (undamped Hertz,
+    /// (15 m* v^2 / (16 E* sqrt(R*)))^(2/5); damping lowers it): a bound of 1e-3 stops the
+    /// run at a check step naming both, and the default bound lets it through.
+    fn two_spheres(contact: &str) -> String {
+        format!(
+            "schema_version = 1\n[time]\nduration_s = 2.0e-5\ndt_s = 2.0e-9\n{contact}\n[domain]\n\
+             lo_m = [-0.01, -0.01, -0.01]\nhi_m = [0.01, 0.01, 0.01]\n[[material]]\nname = \"granite\"\n\
+             [[particle]]\npos_m = [-0.0010025, 0.0, 0.0]\nvel_m_s = [0.5, 0.0, 0.0]\nradius_m = 0.001\n\
+             [[particle]]\npos_m = [0.0010025, 0.0, 0.0]\nvel_m_s = [-0.5, 0.0, 0.0]\nradius_m = 0.001\n"
+        )
+    }
+
+    fn run(text: &str) -> (Result<(), DemError>, f64) {
+        let (mut sim, info) = Scene::from_toml(text, "t").unwrap().build().unwrap();
+        let mut worst = 0.0f64;
+        for _ in 0..info.steps {
+            if let Some(w) = sim.worst_overlap() {
+                worst = worst.max(w.fraction);
+            }
+            if let Err(e) = sim.step() {
+                return (Err(e), worst);
+            }
+        }
+        (Ok(()), worst)
+    }
+
+    #[test]
+    fn a_deep_overlap_stops_the_run_at_a_check_step_naming_both_particles() {
+        let (ok, worst) = run(&two_spheres(""));
+        assert!(ok.is_ok());
+        assert!(
+            worst > 1.0e-3 && worst < 1.49e-3,
+            "peak overlap fraction {worst}"
+        );
+        let (err, _) = run(&two_spheres(
+            "[contact]\nmax_initial_overlap_fraction = 0.0\nmax_overlap_fraction = 1.0e-3",
+        ));
+        match err {
+            Err(DemError::Unstable { step, message }) => {
+                assert_eq!(step % super::GUARD_EVERY_STEPS, 0);
+                assert!(
+                    message.contains("particle id 0 and particle 1")
+                        || message.contains("particle id 1 and particle 0"),
+                    "{message}"
+                );
+                assert!(
+                    message.contains("contact.max_overlap_fraction = 0.001"),
+                    "{message}"
+                );
+            }
+            other => panic!("expected the overlap guard, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_bound_is_checked_against_the_initial_one() {
+        let e = Scene::from_toml(
+            &two_spheres(
+                "[contact]\nmax_initial_overlap_fraction = 0.02\nmax_overlap_fraction = 0.01",
+            ),
+            "t",
+        )
+        .unwrap()
+        .build()
+        .err()
+        .unwrap();
+        assert_eq!(
+            e.to_string(),
+            "invalid value for `contact.max_overlap_fraction`: must be in \
+             [contact.max_initial_overlap_fraction = 0.02, 1], got 0.01"
+        );
+    }
+}
