@@ -84,7 +84,7 @@ STRESS_CASES ?= 100000
 STRESS_SEED ?= 2
 STRESS = $(RESULTS)/stress
 
-stress: ## Issue 9's stress suite at full size (parser fuzzing at STRESS_CASES per parser, bad inputs, the stability matrix) into RESULTS/stress/ (~25 min)
+stress: ## Issue 9's stress suite at full size (parser fuzzing at STRESS_CASES per parser, bad inputs, the stability matrix) into RESULTS/stress/ (~4 h; STRESS_CASES=3000: ~15 min)
 	@mkdir -p $(STRESS)
 	@# The log is written whole (header, then the test output) and keeps the exit status.
 	@PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED) $(CARGO) test --release -p stress > $(STRESS)/stress.log.part 2>&1; rc=$$?; \
