@@ -72,15 +72,17 @@ impl Simulation {
     /// Stop when the deepest overlap passes `max_overlap_fraction`.
     pub(crate) fn check_overlaps(&self) -> Result<()> {
         match self.worst_overlap() {
-            Some(w) if !(w.fraction <= self.max_overlap_fraction) => Err(DemError::Unstable {
-                step: self.step,
-                message: format!(
-                    "particle id {} and {} overlap by {:.4e} m, {:.4} of the smaller diameter \
+            Some(w) if w.fraction > self.max_overlap_fraction || w.fraction.is_nan() => {
+                Err(DemError::Unstable {
+                    step: self.step,
+                    message: format!(
+                        "particle id {} and {} overlap by {:.4e} m, {:.4} of the smaller diameter \
                      (bound contact.max_overlap_fraction = {}): the material is too soft for \
                      the impact speeds, the time step too long, or the packing blew up",
-                    w.a, w.b, w.overlap_m, w.fraction, self.max_overlap_fraction
-                ),
-            }),
+                        w.a, w.b, w.overlap_m, w.fraction, self.max_overlap_fraction
+                    ),
+                })
+            }
             _ => Ok(()),
         }
     }

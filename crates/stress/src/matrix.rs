@@ -284,9 +284,9 @@ pub fn run_cell(cell: Cell) -> CellResult {
         Verdict::Stopped(m)
     } else if !(max_force.is_finite() && e.mechanical_j().is_finite()) {
         Verdict::Failed("non-finite force or energy".into())
-    } else if !(max_speed <= bound) {
+    } else if max_speed > bound || max_speed.is_nan() {
         Verdict::Failed(format!("speed {max_speed:.3e} m/s above {bound} m/s"))
-    } else if !(created <= ENERGY_TOLERANCE) {
+    } else if created > ENERGY_TOLERANCE || created.is_nan() {
         Verdict::Failed(format!(
             "the integrator made {created:.3e} of the energy put through (bound {ENERGY_TOLERANCE})"
         ))

@@ -81,7 +81,7 @@ fn sweep(text: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sweep.csv");
     std::fs::write(&path, text).unwrap();
-    match closure_fit::sweep_data::read_sweeps(&[path.clone()], &Default::default()) {
+    match closure_fit::sweep_data::read_sweeps(std::slice::from_ref(&path), &Default::default()) {
         Ok(_) => "accepted".into(),
         // The temporary folder's name changes per run.
         Err(e) => e
