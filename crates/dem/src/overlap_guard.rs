@@ -50,7 +50,7 @@ impl Simulation {
             }
         };
         for (i, j, overlap) in self.pair_overlaps() {
-            let fraction = overlap / (2.0 * p.radius[i].min(p.radius[j]));
+            let fraction = self.overlap_fraction(i, j, overlap);
             consider(fraction, overlap, p.id[i], &|| {
                 format!("particle {}", p.id[j])
             });

@@ -803,12 +803,18 @@ impl Simulation {
         let p = &self.particles;
         let mut best: Option<(u32, u32, f64)> = None;
         for (i, j, overlap) in self.pair_overlaps() {
-            let ov = overlap / (2.0 * p.radius[i].min(p.radius[j]));
+            let ov = self.overlap_fraction(i, j, overlap);
             if best.is_none_or(|b| ov > b.2) {
                 best = Some((p.id[i].min(p.id[j]), p.id[i].max(p.id[j]), ov));
             }
         }
         best
+    }
+
+    /// An overlap of particles i and j as a fraction of the smaller diameter.
+    pub fn overlap_fraction(&self, i: usize, j: usize, overlap_m: f64) -> f64 {
+        let r = &self.particles.radius;
+        overlap_m / (2.0 * r[i].min(r[j]))
     }
 
     /// Every listed pair in contact, in list order: (i, j, overlap in m).

@@ -11,7 +11,7 @@ use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use stress::csv_edit::{apply_csv, csv_edit};
 use stress::guard::{names_a_field, names_key, run_guarded, Outcome, HANG_LIMIT};
-use stress::mutate::{apply, edit, Edit, Mutated};
+use stress::mutate::{apply, edit, Mutated};
 
 /// proptest's defaults and environment (`PROPTEST_CASES`, `PROPTEST_RNG_SEED`), with a
 /// fixed seed unless one is given: the same cases on every run of `make test`.
@@ -175,5 +175,4 @@ fn the_harness_sees_a_rejection_that_names_no_key() {
     assert!(check(&m, &[], |_| Err("above fine.max_overlap_fraction".into())).is_ok());
     assert!(check(&m, &[], |_| Err("fine.sigma_pa must be > 0".into())).is_ok());
     assert!(check(&m, &[], |_| panic!("boom")).is_err());
-    let _ = Edit::Truncate(0);
 }
