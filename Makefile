@@ -1,7 +1,7 @@
 # Two-scale asphalt compaction: build, test and benchmark targets. `make help` lists them.
 CARGO ?= cargo
 
-.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test stress lint bench validate validate-coarse examples build clean
+.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test stress stress-crash lint bench validate validate-coarse examples build clean
 
 # The pipeline's knobs (make VAR=value): the config, its preset (quick: minutes; paper: the
 # full sweep and the 150 mm mould, hours), where results go, the binaries, how many
@@ -84,7 +84,7 @@ STRESS_CASES ?= 100000
 STRESS_SEED ?= 2
 STRESS = $(RESULTS)/stress
 
-stress: ## Issue 9's stress suite at full size (parser fuzzing at STRESS_CASES per parser, bad inputs, the stability matrix) into RESULTS/stress/ (~4 h; STRESS_CASES=3000: ~15 min)
+stress: ## Issue 9's stress suite at full size into RESULTS/stress/: parser fuzzing at STRESS_CASES per parser and the bad inputs, the stability matrix, the kill campaign, read-only and full folders, determinism (~4.5 h; STRESS_CASES=3000: ~35 min)
 	@mkdir -p $(STRESS)
 	@# The log is written whole (header, then the test output) and keeps the exit status.
 	@PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED) $(CARGO) test --release -p stress > $(STRESS)/stress.log.part 2>&1; rc=$$?; \
@@ -92,6 +92,15 @@ stress: ## Issue 9's stress suite at full size (parser fuzzing at STRESS_CASES p
 	  { echo "# make stress, $$(date -u +%FT%TZ), commit $$(git rev-parse --short HEAD 2>/dev/null), PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED), exit $$rc"; \
 	    cat $(STRESS)/stress.log.part; } > $(STRESS)/stress.log && rm $(STRESS)/stress.log.part; exit $$rc
 	$(BIN)/stress-matrix --out $(STRESS)
+	$(MAKE) --no-print-directory stress-crash BUILD=
+
+# Kills landed per job in the kill campaign.
+STRESS_KILLS ?= 20
+
+stress-crash: $(BUILD) ## Crash safety and determinism only (~20 min): SIGKILL campaign (STRESS_KILLS per job), read-only/full folders (root: tmpfs), 1 vs 2 threads and restarts of every binary
+	python3 scripts/stress_kill.py --kills $(STRESS_KILLS) --seed $(STRESS_SEED) --bin $(BIN) --out $(STRESS)
+	python3 scripts/stress_fs.py --bin $(BIN) --out $(STRESS)
+	python3 scripts/stress_determinism.py --bin $(BIN) --out $(STRESS)
 
 lint: ## rustfmt check and clippy with warnings as errors
 	$(CARGO) fmt --all -- --check

@@ -47,7 +47,14 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
     if chosen.is_empty() {
         bail!("no [[binder]] named {:?} in the config", only.unwrap_or(""));
     }
-    // Every binder's closure inputs are checked before anything runs.
+    // The coating against the closure's validity range (the same for every binder: the
+    // binder changes eta_fl, not phi), then every binder's closure inputs, before anything
+    // runs.
+    let closure_range = crate::closure_range::ClosureRange::check(
+        &closure,
+        mix.fam_solid_fraction,
+        cfg.levers.force,
+    )?;
     for b in &chosen {
         let coating = mix.coating(
             b.eta_fl_pa_s / cfg.levers.gyration_speedup,
@@ -136,7 +143,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         };
         let vtk = (cfg.snapshot_every_gyrations > 0).then(|| out.join(&b.name).join("vtk"));
         let dir = out.join(&b.name);
-        std::fs::create_dir_all(&dir)?;
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let ctl = crate::run::RunControl {
             checkpoint: Some(dir.join("checkpoint.bin")),
             input_sha256: input_sha256.clone(),
@@ -170,6 +177,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "closure_content_sha256": closure.content_sha256,
             "levers": cfg.levers,
             "regime": regime,
+            "closure_range": closure_range,
             "mix": {
                 "fam_solid_fraction": mix.fam_solid_fraction,
                 "fine_diameter_m": mix.fine_diameter_m,

@@ -41,12 +41,11 @@ pub enum DemError {
     Unstable { step: u64, message: String },
     #[error("checkpoint {path}: {message}")]
     Checkpoint { path: String, message: String },
-    #[error("I/O error on {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
+    /// The OS's message is in the text and not chained as a `source`: anyhow prints the
+    /// chain, and a chained source printed it twice ("...: No space left on device (os
+    /// error 28): No space left on device (os error 28)").
+    #[error("I/O error on {path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
 }
 
 impl DemError {
@@ -59,7 +58,7 @@ impl DemError {
     pub fn io(path: impl AsRef<std::path::Path>, source: std::io::Error) -> Self {
         DemError::Io {
             path: path.as_ref().display().to_string(),
-            source,
+            cause: source,
         }
     }
 }

@@ -17,14 +17,21 @@ pub fn part_path(path: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Write `bytes` to `path` via a temporary file and a rename.
+/// Write `bytes` to `path` via a temporary file and a rename. On failure (a full disk, say)
+/// the temporary file is removed again: `path` keeps its previous content and nothing
+/// half-written is left beside it.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = part_path(path);
-    let mut f = File::create(&tmp).map_err(|e| DemError::io(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| DemError::io(&tmp, e))?;
-    f.sync_all().map_err(|e| DemError::io(&tmp, e))?;
-    drop(f);
-    std::fs::rename(&tmp, path).map_err(|e| DemError::io(path, e))
+    let write = || -> Result<()> {
+        let mut f = File::create(&tmp).map_err(|e| DemError::io(&tmp, e))?;
+        f.write_all(bytes).map_err(|e| DemError::io(&tmp, e))?;
+        f.sync_all().map_err(|e| DemError::io(&tmp, e))?;
+        drop(f);
+        std::fs::rename(&tmp, path).map_err(|e| DemError::io(path, e))
+    };
+    write().inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
 
 /// A CSV stream written as `NAME.part` and renamed to `NAME` by [`CsvStream::finish`].

@@ -42,8 +42,23 @@ pub fn write_png(
 ) -> Result<(), String> {
     register_font();
     let tmp = dem::output::part_path(path).with_extension("part.png");
+    draw_into(&tmp, footer, draw)
+        .and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(|e| format!("renaming {}: {e}", tmp.display()))
+        })
+        .inspect_err(|_| {
+            // A full disk, say: leave nothing half-written beside the previous figure.
+            let _ = std::fs::remove_file(&tmp);
+        })
+}
+
+fn draw_into(
+    tmp: &Path,
+    footer: &str,
+    draw: impl FnOnce(&Area) -> Result<(), String>,
+) -> Result<(), String> {
     {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (main, foot) = root.split_vertically(SIZE.1 - FOOTER_PX);
         foot.draw(&Text::new(
@@ -53,9 +68,10 @@ pub fn write_png(
         ))
         .map_err(|e| e.to_string())?;
         draw(&main)?;
-        root.present().map_err(|e| e.to_string())?;
+        root.present()
+            .map_err(|e| format!("writing {}: {e}", tmp.display()))?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| format!("renaming {}: {e}", tmp.display()))
+    Ok(())
 }
 
 /// The legend of a chart in the pipeline's one style (upper left, translucent box).

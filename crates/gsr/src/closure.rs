@@ -103,3 +103,84 @@ impl Closure {
         self.f_phi
     }
 }
+
+/// The closure's edge cases (issue 9): what Eqs. 12-13 give at the ends of their inputs.
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn closure(phi: f64) -> Result<Closure> {
+        Closure::new(
+            GsrParams::paper_table2(),
+            Coating {
+                eta_fl_pa_s: 0.24,
+                fine_diameter_m: 1.0e-3,
+                density_kg_m3: 2650.0,
+                solid_fraction: phi,
+            },
+        )
+    }
+
+    /// gamma_dot -> 0: the viscous limit f(phi) eta_fl and b^2 phi^2 eta_fl / (phi_m - phi)^2,
+    /// exact at 0 and continuous there; a negative or NaN rate (a blown-up state upstream)
+    /// is taken as 0, never propagated; the checked version refuses it by name.
+    #[test]
+    fn zero_shear_rate_is_the_viscous_limit() {
+        let c = closure(0.55).unwrap();
+        let (e1, e2) = c.viscosities(0.0);
+        let p = GsrParams::paper_table2();
+        let f = (p.phi_m - 0.55f64).powf(-p.n) / p.big_a;
+        assert!((e1 / (f * 0.24) - 1.0).abs() < 1e-14);
+        let shape = (p.b * 0.55 / (p.phi_m - 0.55)).powi(2);
+        assert!((e2 / (shape * 0.24) - 1.0).abs() < 1e-14);
+        let (t1, _) = c.viscosities(1e-12);
+        assert!((t1 / e1 - 1.0).abs() < 1e-12);
+        for bad in [-1.0, f64::NAN, f64::NEG_INFINITY] {
+            assert_eq!(c.viscosities(bad), (e1, e2));
+            let e = c.viscosities_checked(bad).unwrap_err().to_string();
+            assert!(e.contains("shear_rate_1_s"), "{e}");
+        }
+    }
+
+    /// gamma_dot large: affine growth with slope a rho d^2 (Eq. 12), finite up to 1e300 1/s;
+    /// eta_1 / eta_2 = f(phi) K(phi) = mu_eff at every rate.
+    #[test]
+    fn large_shear_rate_grows_linearly() {
+        let c = closure(0.55).unwrap();
+        let p = GsrParams::paper_table2();
+        let slope = p.a * 2650.0 * 1.0e-6 * c.f_phi();
+        let (a, _) = c.viscosities(1e6);
+        let (b, _) = c.viscosities(2e6);
+        assert!(((b - a) / 1e6 / slope - 1.0).abs() < 1e-9);
+        let mu = p.mu_eff(p.k_of_phi(0.55).unwrap());
+        for g in [0.0, 1.0, 1e3, 1e9, 1e300] {
+            let (e1, e2) = c.viscosities(g);
+            assert!(e1.is_finite() && e2.is_finite(), "{g}");
+            assert!((e1 / e2 / mu - 1.0).abs() < 1e-12, "{g}");
+        }
+    }
+
+    /// phi -> phi_m: eta_2 diverges as (phi_m - phi)^-2 (Eq. 13) and eta_1 as
+    /// (phi_m - phi)^-n (Eq. 10); at phi_m and beyond, and at phi <= 0, the closure is an
+    /// error that names the field and the range.
+    #[test]
+    fn approaching_phi_m_diverges_with_the_equations_exponents() {
+        let p = GsrParams::paper_table2();
+        let (d1, d2) = (1e-3, 1e-5);
+        let (c1, c2) = (
+            closure(p.phi_m - d1).unwrap(),
+            closure(p.phi_m - d2).unwrap(),
+        );
+        let ((a1, b1), (a2, b2)) = (c1.viscosities(0.0), c2.viscosities(0.0));
+        let phi_ratio = ((p.phi_m - d2) / (p.phi_m - d1)).powi(2);
+        assert!((b2 / b1 / (phi_ratio * (d1 / d2).powi(2)) - 1.0).abs() < 1e-9);
+        assert!((a2 / a1 / (d1 / d2).powf(p.n) - 1.0).abs() < 1e-9);
+        for phi in [p.phi_m, 0.7, 0.0, -0.1, f64::NAN] {
+            let e = closure(phi).unwrap_err().to_string();
+            assert!(
+                e.contains("coating.solid_fraction") && e.contains("phi_m = 0.62"),
+                "{e}"
+            );
+        }
+    }
+}
