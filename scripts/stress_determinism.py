@@ -25,8 +25,6 @@ variant writes into the same folder path (paths are in the outputs) and is moved
 Writes OUT/determinism.csv and OUT/determinism.md; exits 1 on any difference.
 """
 import argparse
-import csv
-import io
 import os
 import shutil
 import signal
@@ -37,7 +35,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from stress_kill import PAPER, REPO, TINY, git_head, tree  # noqa: E402
+from stress_common import REPO, TINY, job_command, stamp, tree, write_tables  # noqa: E402
 
 SCENE = REPO / "examples/rough_shear.toml"
 
@@ -88,8 +86,7 @@ def variants(job, b, work, tmp):
             ("restart 2 -> 1", lambda: (must(base(2) + ["--stop-after-steps", "12000"]), must(base(1)))),
         ]
     if job == "shear-cell":
-        base = lambda t: [str(b / "shear-cell"), "--threads", str(t), "run", "--config", str(TINY), "--preset",
-                          "tiny", "--out", str(work), "--quiet"]
+        base = lambda t: job_command(job, b, work, threads=t)
         return [
             ("1 thread", lambda: must(base(1))),
             ("2 threads", lambda: must(base(2))),
@@ -98,8 +95,7 @@ def variants(job, b, work, tmp):
     if job == "closure-fit":
         sweep = Path(tmp) / "fit_input"
         if not sweep.exists():
-            must([str(b / "shear-cell"), "--threads", "2", "run", "--config", str(TINY), "--preset", "tiny",
-                  "--out", str(sweep), "--quiet"])
+            must(job_command("shear-cell", b, sweep, threads=2))
         base = [str(b / "closure-fit"), "fit", "--config", str(TINY), "--sweep", str(sweep / "sweep.csv"),
                 "--out", str(work / "closure.toml"), "--plots", str(work / "plots"), "--bootstrap", "20"]
         return [
@@ -108,8 +104,7 @@ def variants(job, b, work, tmp):
             ("rerun 2 threads", lambda: must(base, threads_env(2))),
         ]
     if job == "compactor":
-        base = lambda t: [str(b / "compactor"), "--threads", str(t), "run", "--config", str(TINY), "--preset",
-                          "tiny", "--closure", str(PAPER), "--binder", "low", "--out", str(work), "--quiet"]
+        base = lambda t: job_command(job, b, work, threads=t)
 
         def restart():
             if not kill_after_writes(base(2), work / "low" / "checkpoint.bin", 3, {}):
@@ -118,8 +113,7 @@ def variants(job, b, work, tmp):
         return [("1 thread", lambda: must(base(1))), ("2 threads", lambda: must(base(2))),
                 ("restart 2 -> 1", restart)]
     if job == "pipeline":
-        base = lambda jobs: ["make", "--no-print-directory", "-C", str(REPO), "pipeline", f"CONFIG={TINY}",
-                             "PRESET=tiny", f"RESULTS={work}", f"BIN={b}", "BUILD=", f"JOBS={jobs}"]
+        base = lambda jobs: job_command(job, b, work, jobs=jobs)
         return [("JOBS=1", lambda: must(base(1))), ("JOBS=2", lambda: must(base(2)))]
     raise SystemExit(f"unknown job {job}")
 
@@ -151,22 +145,13 @@ def main():
                 print(f"stress_determinism: {job}: {name} vs {ref_name}: {len(ref)} files, {len(differ)} differ "
                       f"{differ[:5]}", flush=True)
             print(f"stress_determinism: {job}: {time.time() - t0:.1f} s", flush=True)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0].keys()), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
     md = ["# Determinism across threads and restarts (scripts/stress_determinism.py)", "",
-          f"`python3 scripts/stress_determinism.py --jobs {a.jobs}` (commit {git_head()}, "
-          f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}); what each variant is: the script's docstring.",
+          stamp(f"python3 scripts/stress_determinism.py --jobs {a.jobs}") + "; what each variant is: the "
+          "script's docstring.",
           "", "| binary | reference | variant | files compared | files differing |", "|---|---|---|---|---|"]
     md += [f"| {r['binary']} | {r['reference']} | {r['variant']} | {r['files_compared']} | "
            f"{r['files_differing']} {r['differing']} |" for r in rows]
-    for name, text in (("determinism.csv", buf.getvalue()), ("determinism.md", "\n".join(md) + "\n")):
-        part = out / (name + ".part")
-        part.write_text(text)
-        part.replace(out / name)
+    write_tables(a.out, "determinism", rows, md)
     sys.exit(1 if bad else 0)
 
 

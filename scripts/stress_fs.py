@@ -24,9 +24,7 @@ Needs root (mount); exits 2 with a message otherwise. Writes OUT/fs.csv and OUT/
   python3 scripts/stress_fs.py [--bin target/release] [--out results/stress]
 """
 import argparse
-import csv
 import hashlib
-import io
 import os
 import shutil
 import subprocess
@@ -35,26 +33,17 @@ import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
-TINY = REPO / "crates/compactor/tests/data/tiny_pipeline.toml"
-PAPER = REPO / "reference/paper-table2.toml"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from stress_common import REPO, TINY, job_command, stamp, write_tables  # noqa: E402
+
 CAUSE = {"read-only": "Read-only file system", "disk-full": "No space left on device"}
 
 
 def commands(job, b, out):
-    if job == "shear-cell":
-        return [str(b / "shear-cell"), "--threads", "1", "run", "--config", str(TINY), "--preset", "tiny",
-                "--out", str(out), "--quiet"]
     if job == "closure-fit":
         return [str(b / "closure-fit"), "fit", "--config", str(TINY), "--sweep", str(out / "sweep.csv"),
                 "--out", str(out / "closure.toml"), "--plots", str(out / "plots"), "--seed", "7"]
-    if job == "compactor":
-        return [str(b / "compactor"), "--threads", "1", "run", "--config", str(TINY), "--preset", "tiny",
-                "--closure", str(PAPER), "--binder", "high", "--out", str(out), "--quiet"]
-    if job == "pipeline":
-        return ["make", "--no-print-directory", "-C", str(REPO), "pipeline", f"CONFIG={TINY}", "PRESET=tiny",
-                f"RESULTS={out}", f"BIN={b}", "BUILD=", "JOBS=1"]
-    raise SystemExit(f"unknown job {job}")
+    return job_command(job, b, out, binder="high", jobs=1)
 
 
 def previous(job, b, out):
@@ -67,7 +56,7 @@ def previous(job, b, out):
         run(commands("shear-cell", b, out))
         run(commands(job, b, out)[:-1] + ["1"])
     elif job == "compactor":
-        run([c if c != "high" else "low" for c in commands(job, b, out)])
+        run(job_command(job, b, out, binder="low"))
     elif job == "pipeline":
         run(commands(job, b, out))
         shutil.rmtree(out / "fine" / "tiny" / "points" / "t_km4")
@@ -161,16 +150,8 @@ def main():
                 rows.append(r)
                 print(f"stress_fs: {job} {mode}: exit {r['exit']}, ok {r['ok']}, changed {r['previous_changed']}, "
                       f"created {r['created']}: {r['message']}", flush=True)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(rows[0].keys()), lineterminator="\n")
-    w.writeheader()
-    w.writerows(rows)
-    head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], stdout=subprocess.PIPE,
-                          text=True).stdout.strip()
     md = ["# Read-only and full output folders (scripts/stress_fs.py)", "",
-          f"`python3 scripts/stress_fs.py` (commit {head}, {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}).",
+          stamp("python3 scripts/stress_fs.py") + ".",
           "Each job runs on a tmpfs holding a finished previous result with work left, remounted read-only "
           "or filled up. Pass: non-zero exit, the error names the path and the cause, no panic, every "
           "previous file unchanged.", "",
@@ -178,10 +159,7 @@ def main():
           "|---|---|---|---|---|---|---|"]
     md += [f"| {r['job']} | {r['mode']} | {r['exit']} | {'yes' if r['ok'] else 'NO'} | {r['previous_files']} "
            f"({r['previous_changed']}) | {r['created']} | `{r['message'].replace('|', '/')}` |" for r in rows]
-    for name, text in (("fs.csv", buf.getvalue()), ("fs.md", "\n".join(md) + "\n")):
-        part = out / (name + ".part")
-        part.write_text(text)
-        part.replace(out / name)
+    write_tables(a.out, "fs", rows, md)
     sys.exit(0 if all(r["ok"] for r in rows) else 1)
 
 
