@@ -143,7 +143,9 @@ mod tests {
     }
 
     /// gamma_dot large: affine growth with slope a rho d^2 (Eq. 12), finite up to 1e300 1/s;
-    /// eta_1 / eta_2 = f(phi) K(phi) = mu_eff at every rate.
+    /// eta_1 / eta_2 = f(phi) K(phi) at every rate (Eq. 13's b^2 phi^2 / (phi_m - phi)^2 is
+    /// 1 / K(phi) by Eq. 9; f K equals Eq. 8's mu_eff only as far as the fits of Eqs. 8 and
+    /// 10 agree, which for Table 2 they do not exactly).
     #[test]
     fn large_shear_rate_grows_linearly() {
         let c = closure(0.55).unwrap();
@@ -152,11 +154,11 @@ mod tests {
         let (a, _) = c.viscosities(1e6);
         let (b, _) = c.viscosities(2e6);
         assert!(((b - a) / 1e6 / slope - 1.0).abs() < 1e-9);
-        let mu = p.mu_eff(p.k_of_phi(0.55).unwrap());
+        let ratio = c.f_phi() * p.k_of_phi(0.55).unwrap();
         for g in [0.0, 1.0, 1e3, 1e9, 1e300] {
             let (e1, e2) = c.viscosities(g);
             assert!(e1.is_finite() && e2.is_finite(), "{g}");
-            assert!((e1 / e2 / mu - 1.0).abs() < 1e-12, "{g}");
+            assert!((e1 / e2 / ratio - 1.0).abs() < 1e-12, "{g}");
         }
     }
 
