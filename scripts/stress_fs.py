@@ -120,14 +120,16 @@ def case(job, mode, b, tmp):
         changed = sorted(f for f in before if after.get(f) != before[f])
         created = sorted(set(after) - set(before))
         # The message: the last error lines (anyhow's chain, or make's).
-        err = [l for l in log.splitlines() if "rror" in l or CAUSE[mode] in l or "refused" in l]
+        # The line that says the cause (make adds its own "Error 2" lines after it).
+        err = ([l for l in log.splitlines() if CAUSE[mode] in l]
+               or [l for l in log.splitlines() if "rror" in l])
         ok = (rc not in (0, "timeout") and CAUSE[mode] in log and str(point) in log
               and "panicked" not in log and not changed)
         return {"job": job, "mode": mode, "exit": rc, "wall_s": f"{wall:.1f}", "names_path_and_cause":
                 CAUSE[mode] in log and str(point) in log, "panic": "panicked" in log,
                 "previous_files": len(before), "previous_changed": " ".join(changed) or "none",
                 "created": " ".join(created) or "none", "ok": ok,
-                "message": (err or log.strip().splitlines() or [""])[-1][:300]}
+                "message": (err or log.strip().splitlines() or [""])[-1].replace(str(point), "MNT")[:300]}
     finally:
         umount(point)
 
@@ -154,7 +156,7 @@ def main():
           stamp("python3 scripts/stress_fs.py") + ".",
           "Each job runs on a tmpfs holding a finished previous result with work left, remounted read-only "
           "or filled up. Pass: non-zero exit, the error names the path and the cause, no panic, every "
-          "previous file unchanged.", "",
+          "previous file unchanged. MNT is the tmpfs (the message names its full path).", "",
           "| job | folder | exit | pass | previous files (changed) | created | error (last line) |",
           "|---|---|---|---|---|---|---|"]
     md += [f"| {r['job']} | {r['mode']} | {r['exit']} | {'yes' if r['ok'] else 'NO'} | {r['previous_files']} "

@@ -21,7 +21,7 @@ wall_s) differs between any two runs, so the pipeline job runs `make audit` on t
 tree to check that every recorded hash matches its file. PNGs are compared above their
 provenance footer (crates/figures), whose text carries such hashes.
 
-Beyond identical outputs it checks that no finished file (a sweep point under points/) is
+Beyond identical outputs it checks that no finished file (of a sweep point whose row.json, written last, exists) is
 rewritten by a later invocation, and reports the most work one kill lost: from the newest
 file the invocation had written (a checkpoint or a finished result) to the kill.
 
@@ -53,14 +53,16 @@ def run_to_end(cmd):
 
 
 def finished_files(root):
-    """(inode, mtime) of every finished result file under root: points of a sweep and
-    per-binder curves; a rerun must leave these alone (it may rewrite the aggregates)."""
+    """(inode, mtime) of every file of a finished sweep point under root (one whose
+    `row.json`, written last, exists): a rerun must leave these alone. A point killed while
+    its files were being written is not finished and is rightly recomputed from its last
+    checkpoint; the aggregates (sweep.csv, provenance) may be rewritten."""
     out = {}
-    for p in root.rglob("*"):
-        rel = p.relative_to(root).as_posix()
-        if p.is_file() and "/points/" in "/" + rel and not p.name.endswith(SKIP_SUFFIXES):
-            st = p.stat()
-            out[rel] = (st.st_ino, st.st_mtime_ns)
+    for row in root.rglob("points/*/row.json"):
+        for p in row.parent.iterdir():
+            if p.is_file() and not p.name.endswith(SKIP_SUFFIXES):
+                st = p.stat()
+                out[p.relative_to(root).as_posix()] = (st.st_ino, st.st_mtime_ns)
     return out
 
 
