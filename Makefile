@@ -99,7 +99,8 @@ STRESS_KILLS ?= 20
 
 stress-crash: $(BUILD) ## Crash safety and determinism only (~20 min): SIGKILL campaign (STRESS_KILLS per job), read-only/full folders (root: tmpfs), 1 vs 2 threads and restarts of every binary
 	python3 scripts/stress_kill.py --kills $(STRESS_KILLS) --seed $(STRESS_SEED) --bin $(BIN) --out $(STRESS)
-	python3 scripts/stress_fs.py --bin $(BIN) --out $(STRESS)
+	@# Exit 2: not root (no tmpfs mounts); said on stderr and skipped, the rest still runs.
+	python3 scripts/stress_fs.py --bin $(BIN) --out $(STRESS) || [ $$? = 2 ]
 	python3 scripts/stress_determinism.py --bin $(BIN) --out $(STRESS)
 
 lint: ## rustfmt check and clippy with warnings as errors
