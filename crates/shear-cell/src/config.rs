@@ -181,7 +181,14 @@ pub fn load(text: &str, preset: Option<&str>) -> Result<FineConfig> {
             .as_ref()
             .and_then(|p| p.get(name))
             .with_context(|| format!("no [fine.preset.{name}] in the config"))?;
-        for (k, v) in p.as_table().context("a preset must be a table")? {
+        // Named by its key (the fuzzer found `quick = nan` refused without one).
+        let table = p.as_table().with_context(|| {
+            format!(
+                "fine.preset.{name} must be a table ([fine.preset.{name}]), got a {}",
+                p.type_str()
+            )
+        })?;
+        for (k, v) in table {
             fine.insert(k.clone(), v.clone());
         }
     }

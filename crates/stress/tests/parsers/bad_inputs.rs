@@ -128,6 +128,17 @@ fn every_bad_input_gives_its_documented_error() {
             "fine.target_sigma_pa must be finite and > 0, got -100",
         ),
         (
+            // Found by the fuzzer (seed 2, case 2,929): the message named no key.
+            "fine: a preset that is not a table",
+            shear_cell::config::load(
+                &set(&pipeline, "fine.preset.quick", f(f64::NAN)),
+                Some("quick"),
+            )
+            .map(|_| "accepted".to_string())
+            .unwrap_or_else(|e| format!("{e:#}")),
+            "fine.preset.quick must be a table ([fine.preset.quick]), got a float",
+        ),
+        (
             "fine: restitution 0",
             fine(&set(&pipeline, "fine.restitution", f(0.0))),
             "fine.restitution must be in (0, 1], got 0",
