@@ -1,10 +1,12 @@
 """What the stress scripts (stress_kill.py, stress_fs.py, stress_determinism.py) share:
-the tiny preset's paths, the tiny jobs' command lines, the comparison of two output trees
-with what measures the machine taken out, and the atomic CSV + Markdown result tables."""
+the tiny preset's paths, the tiny jobs' command lines and how to run one, the comparison of
+two output trees with what measures the machine taken out, their common flags, and the
+atomic CSV + Markdown result tables."""
 import csv
 import hashlib
 import io
 import json
+import os
 import re
 import subprocess
 import time
@@ -135,19 +137,51 @@ def tree(root):
     return {p.relative_to(root).as_posix(): hashlib.sha256(normalise(p, raw)).hexdigest() for p in files}
 
 
-def job_command(job, b, out, threads=1, binder="low", jobs=2):
-    """The tiny preset's command line of `job` writing into `out` (b: the binaries)."""
+def make_command(target, out, b, **variables):
+    """`make TARGET` on the tiny preset with RESULTS=out and the binaries in b, prebuilt."""
+    return ["make", "--no-print-directory", "-C", str(REPO), target, f"CONFIG={TINY}", "PRESET=tiny",
+            f"RESULTS={out}", f"BIN={Path(b).resolve()}", "BUILD="] + [f"{k}={v}" for k, v in variables.items()]
+
+
+def job_command(job, b, out, threads=1, binder="low", jobs=2, sweep=None):
+    """The tiny preset's command line of `job` writing into `out` (b: the binaries; closure-fit
+    fits `sweep` into out/closure.toml and out/plots)."""
     b = Path(b).resolve()
     if job == "shear-cell":
         return [str(b / "shear-cell"), "--threads", str(threads), "run", "--config", str(TINY), "--preset", "tiny",
                 "--out", str(out), "--quiet"]
+    if job == "closure-fit":
+        return [str(b / "closure-fit"), "fit", "--config", str(TINY), "--sweep", str(sweep),
+                "--out", str(Path(out) / "closure.toml"), "--plots", str(Path(out) / "plots")]
     if job == "compactor":
         return [str(b / "compactor"), "--threads", str(threads), "run", "--config", str(TINY), "--preset", "tiny",
                 "--closure", str(PAPER), "--binder", binder, "--out", str(out), "--quiet"]
     if job == "pipeline":
-        return ["make", "--no-print-directory", "-C", str(REPO), "pipeline", f"CONFIG={TINY}", "PRESET=tiny",
-                f"RESULTS={out}", f"BIN={b}", "BUILD=", f"JOBS={jobs}"]
+        return make_command("pipeline", out, b, JOBS=jobs)
     raise SystemExit(f"unknown job {job}")
+
+
+def run_ok(cmd, env=None):
+    """Run `cmd` to its end (output captured, `env` added to the environment); raise with
+    its last output if it fails. Returns its wall time in seconds."""
+    t0 = time.time()
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       env={**os.environ, **(env or {})})
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({p.returncode}):\n{p.stdout[-3000:]}")
+    return time.time() - t0
+
+
+def differing(a, b):
+    """The files of two trees (from `tree`) that differ or exist in one only."""
+    return sorted(f for f in set(a) | set(b) if a.get(f) != b.get(f))
+
+
+def add_common_args(ap, jobs):
+    """The flags every stress script takes: the binaries, the results folder, the jobs."""
+    ap.add_argument("--bin", default=str(REPO / "target/release"))
+    ap.add_argument("--out", default=str(REPO / "results/stress"))
+    ap.add_argument("--jobs", default=jobs)
 
 
 def git_head():

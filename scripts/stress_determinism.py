@@ -35,21 +35,9 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from stress_common import REPO, TINY, job_command, stamp, tree, write_tables  # noqa: E402
+from stress_common import REPO, add_common_args, differing, job_command, run_ok, stamp, tree, write_tables  # noqa: E402
 
 SCENE = REPO / "examples/rough_shear.toml"
-
-
-def run(cmd, env=None):
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                       env={**os.environ, **(env or {})})
-    return p
-
-
-def must(cmd, env=None):
-    p = run(cmd, env)
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(map(str, cmd))} failed ({p.returncode}):\n{p.stdout[-3000:]}")
 
 
 def threads_env(n):
@@ -81,27 +69,26 @@ def variants(job, b, work, tmp):
     if job == "dem":
         base = lambda t: [str(b / "dem"), "--threads", str(t), "run", str(SCENE), "--out", str(work)]
         return [
-            ("1 thread", lambda: must(base(1))),
-            ("2 threads", lambda: must(base(2))),
-            ("restart 2 -> 1", lambda: (must(base(2) + ["--stop-after-steps", "12000"]), must(base(1)))),
+            ("1 thread", lambda: run_ok(base(1))),
+            ("2 threads", lambda: run_ok(base(2))),
+            ("restart 2 -> 1", lambda: (run_ok(base(2) + ["--stop-after-steps", "12000"]), run_ok(base(1)))),
         ]
     if job == "shear-cell":
         base = lambda t: job_command(job, b, work, threads=t)
         return [
-            ("1 thread", lambda: must(base(1))),
-            ("2 threads", lambda: must(base(2))),
-            ("restart 2 -> 1", lambda: (must(base(2) + ["--stop-after-steps", "3000"]), must(base(1)))),
+            ("1 thread", lambda: run_ok(base(1))),
+            ("2 threads", lambda: run_ok(base(2))),
+            ("restart 2 -> 1", lambda: (run_ok(base(2) + ["--stop-after-steps", "3000"]), run_ok(base(1)))),
         ]
     if job == "closure-fit":
         sweep = Path(tmp) / "fit_input"
         if not sweep.exists():
-            must(job_command("shear-cell", b, sweep, threads=2))
-        base = [str(b / "closure-fit"), "fit", "--config", str(TINY), "--sweep", str(sweep / "sweep.csv"),
-                "--out", str(work / "closure.toml"), "--plots", str(work / "plots"), "--bootstrap", "20"]
+            run_ok(job_command("shear-cell", b, sweep, threads=2))
+        base = job_command(job, b, work, sweep=sweep / "sweep.csv") + ["--bootstrap", "20"]
         return [
-            ("1 thread", lambda: must(base, threads_env(1))),
-            ("2 threads", lambda: must(base, threads_env(2))),
-            ("rerun 2 threads", lambda: must(base, threads_env(2))),
+            ("1 thread", lambda: run_ok(base, threads_env(1))),
+            ("2 threads", lambda: run_ok(base, threads_env(2))),
+            ("rerun 2 threads", lambda: run_ok(base, threads_env(2))),
         ]
     if job == "compactor":
         base = lambda t: job_command(job, b, work, threads=t)
@@ -109,20 +96,18 @@ def variants(job, b, work, tmp):
         def restart():
             if not kill_after_writes(base(2), work / "low" / "checkpoint.bin", 3, {}):
                 raise RuntimeError("compactor finished before its third checkpoint: nothing to resume")
-            must(base(1))
-        return [("1 thread", lambda: must(base(1))), ("2 threads", lambda: must(base(2))),
+            run_ok(base(1))
+        return [("1 thread", lambda: run_ok(base(1))), ("2 threads", lambda: run_ok(base(2))),
                 ("restart 2 -> 1", restart)]
     if job == "pipeline":
         base = lambda jobs: job_command(job, b, work, jobs=jobs)
-        return [("JOBS=1", lambda: must(base(1))), ("JOBS=2", lambda: must(base(2)))]
+        return [("JOBS=1", lambda: run_ok(base(1))), ("JOBS=2", lambda: run_ok(base(2)))]
     raise SystemExit(f"unknown job {job}")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default=str(REPO / "target/release"))
-    ap.add_argument("--out", default=str(REPO / "results/stress"))
-    ap.add_argument("--jobs", default="dem,shear-cell,closure-fit,compactor,pipeline")
+    add_common_args(ap, "dem,shear-cell,closure-fit,compactor,pipeline")
     a = ap.parse_args()
     b = Path(a.bin).resolve()
     rows, bad = [], False
@@ -138,7 +123,7 @@ def main():
                 work.rename(Path(tmp) / f"{job}_{i}")
             ref_name, ref = trees[0]
             for name, t in trees[1:]:
-                differ = sorted(f for f in set(ref) | set(t) if ref.get(f) != t.get(f))
+                differ = differing(ref, t)
                 rows.append({"binary": job, "reference": ref_name, "variant": name, "files_compared": len(ref),
                              "files_differing": len(differ), "differing": " ".join(differ)})
                 bad |= bool(differ) or not ref

@@ -34,31 +34,29 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from stress_common import REPO, TINY, job_command, stamp, write_tables  # noqa: E402
+from stress_common import add_common_args, job_command, run_ok, stamp, write_tables  # noqa: E402
 
 CAUSE = {"read-only": "Read-only file system", "disk-full": "No space left on device"}
 
 
 def commands(job, b, out):
     if job == "closure-fit":
-        return [str(b / "closure-fit"), "fit", "--config", str(TINY), "--sweep", str(out / "sweep.csv"),
-                "--out", str(out / "closure.toml"), "--plots", str(out / "plots"), "--seed", "7"]
+        return job_command(job, b, out, sweep=out / "sweep.csv") + ["--seed", "7"]
     return job_command(job, b, out, binder="high", jobs=1)
 
 
 def previous(job, b, out):
     """A finished previous result of `job` in `out`, with work left for the next run."""
-    run = lambda cmd: subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     if job == "shear-cell":
-        run(commands(job, b, out))
+        run_ok(commands(job, b, out))
         shutil.rmtree(out / "points" / "t_km4")
     elif job == "closure-fit":
-        run(commands("shear-cell", b, out))
-        run(commands(job, b, out)[:-1] + ["1"])
+        run_ok(commands("shear-cell", b, out))
+        run_ok(job_command(job, b, out, sweep=out / "sweep.csv") + ["--seed", "1"])
     elif job == "compactor":
-        run(job_command(job, b, out, binder="low"))
+        run_ok(job_command(job, b, out, binder="low"))
     elif job == "pipeline":
-        run(commands(job, b, out))
+        run_ok(commands(job, b, out))
         shutil.rmtree(out / "fine" / "tiny" / "points" / "t_km4")
 
 
@@ -136,9 +134,7 @@ def case(job, mode, b, tmp):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--bin", default=str(REPO / "target/release"))
-    ap.add_argument("--out", default=str(REPO / "results/stress"))
-    ap.add_argument("--jobs", default="shear-cell,closure-fit,compactor,pipeline")
+    add_common_args(ap, "shear-cell,closure-fit,compactor,pipeline")
     a = ap.parse_args()
     if os.geteuid() != 0:
         print("stress_fs: needs root to mount the tmpfs folders; skipped", file=sys.stderr)

@@ -27,7 +27,7 @@ file the invocation had written (a checkpoint or a finished result) to the kill.
 
 Writes OUT/kill.csv (one row per job) and OUT/kill.md; exits 1 if any output differs, a
 finished file was recomputed, the audit fails or a rerun fails. Standard library only.
-`make stress-kill` runs it with 20 kills per job; `make stress` includes it.
+`make stress-crash` runs it with 20 kills per job; `make stress` includes it.
 """
 import argparse
 import contextlib
@@ -42,14 +42,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from stress_common import REPO, SKIP_SUFFIXES, TINY, job_command, stamp, tree, write_tables  # noqa: E402
-
-def run_to_end(cmd):
-    t0 = time.time()
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    if p.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stdout[-3000:]}")
-    return time.time() - t0
+from stress_common import (SKIP_SUFFIXES, add_common_args, differing, job_command, make_command, run_ok,  # noqa: E402
+                           stamp, tree, write_tables)
 
 
 def finished_files(root):
@@ -104,9 +98,8 @@ def audit(job, work, bin_dir):
     matches its file is the audit's job, run on the killed tree of the pipeline."""
     if job != "pipeline":
         return "-"
-    p = subprocess.run(["make", "--no-print-directory", "-C", str(REPO), "audit", f"CONFIG={TINY}", "PRESET=tiny",
-                        f"RESULTS={work}", f"BIN={Path(bin_dir).resolve()}", "BUILD="],
-                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.run(make_command("audit", work, bin_dir), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True)
     if p.returncode != 0:
         print(p.stdout[-3000:], file=sys.stderr)
     return "passed" if p.returncode == 0 else "FAILED"
@@ -116,9 +109,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--kills", type=int, default=20, help="kills that land on a running job, per job")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--jobs", default="shear-cell,compactor,pipeline")
-    ap.add_argument("--bin", default=str(REPO / "target/release"))
-    ap.add_argument("--out", default=str(REPO / "results/stress"))
+    add_common_args(ap, "shear-cell,compactor,pipeline")
     ap.add_argument("--keep", help="work in this folder and keep both trees (to inspect a difference)")
     a = ap.parse_args()
     rng = random.Random(a.seed)
@@ -133,7 +124,7 @@ def main():
             # provenance); the reference is moved aside first.
             work, ref = Path(tmp) / job, Path(tmp) / f"{job}_reference"
             cmd = job_command(job, a.bin, work)
-            t_ref = run_to_end(cmd)
+            t_ref = run_ok(cmd)
             work.rename(ref)
             r = tree(ref)
             t0 = time.time()
@@ -143,8 +134,7 @@ def main():
                 n, l, rec = kill_round(cmd, work, rng, t_ref)
                 rounds, landed, lost = rounds + 1, landed + n, max(lost, l)
                 recomputed |= set(rec)
-                k = tree(work)
-                differ |= {f for f in set(r) | set(k) if r.get(f) != k.get(f)}
+                differ |= set(differing(r, tree(work)))
                 audits.add(audit(job, work, a.bin))
                 if differ and a.keep:
                     break
