@@ -61,6 +61,26 @@ pub enum Verdict {
     Failed(String),
 }
 
+impl Verdict {
+    /// Its name in `matrix.csv` and the provenance counts.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Verdict::Refused(_) => "refused",
+            Verdict::Bounded => "bounded",
+            Verdict::Stopped(_) => "stopped",
+            Verdict::Failed(_) => "failed",
+        }
+    }
+
+    /// The refusal or guard message, or "" for a bounded run.
+    pub fn message(&self) -> &str {
+        match self {
+            Verdict::Refused(m) | Verdict::Stopped(m) | Verdict::Failed(m) => m,
+            Verdict::Bounded => "",
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct CellResult {
     pub cell: Cell,
@@ -310,21 +330,17 @@ pub fn run_cell(cell: Cell) -> CellResult {
 pub const CSV_HEADER: &str = "case,viscosity_pa_s,dt_factor,youngs_modulus_pa,size_ratio,verdict,dt_s,limit_s,steps,max_force_n,max_speed_m_s,max_overlap_fraction,energy_created_fraction,wall_s,message";
 
 impl CellResult {
-    pub fn csv_row(&self) -> String {
+    /// The row's fields before the message: what a cell is and what it measured.
+    fn csv_fields(&self) -> String {
         let c = &self.cell;
-        let (verdict, msg) = match &self.verdict {
-            Verdict::Refused(m) => ("refused", m.as_str()),
-            Verdict::Bounded => ("bounded", ""),
-            Verdict::Stopped(m) => ("stopped", m.as_str()),
-            Verdict::Failed(m) => ("failed", m.as_str()),
-        };
         format!(
-            "{},{:e},{},{:e},{},{verdict},{:e},{:e},{},{:e},{:e},{:e},{:e},{:.3},\"{}\"",
+            "{},{:e},{},{:e},{},{},{:e},{:e},{},{:e},{:e},{:e},{:e},{:.3}",
             c.case.name(),
             c.viscosity_pa_s,
             c.dt_factor,
             c.youngs_modulus_pa,
             c.size_ratio,
+            self.verdict.name(),
             self.dt_s,
             self.limit_s,
             self.steps,
@@ -333,7 +349,15 @@ impl CellResult {
             self.max_overlap_fraction,
             self.energy_created_fraction,
             self.wall_s,
-            msg.replace('"', "'")
+        )
+    }
+
+    /// One row of `matrix.csv` (the message quoted, its own quotes made single).
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},\"{}\"",
+            self.csv_fields(),
+            self.verdict.message().replace('"', "'")
         )
     }
 }
@@ -409,16 +433,8 @@ pub fn markdown(results: &[CellResult]) -> String {
     }
     let failures: Vec<String> = results
         .iter()
-        .filter_map(|r| match &r.verdict {
-            Verdict::Failed(m) | Verdict::Stopped(m) => {
-                let row = r.csv_row();
-                Some(format!(
-                    "- `{}`: {m}",
-                    row.split(",\"").next().unwrap_or("")
-                ))
-            }
-            _ => None,
-        })
+        .filter(|r| matches!(r.verdict, Verdict::Failed(_) | Verdict::Stopped(_)))
+        .map(|r| format!("- `{}`: {}", r.csv_fields(), r.verdict.message()))
         .collect();
     if !failures.is_empty() {
         s += &format!("\nStopped or failed cells:\n{}\n", failures.join("\n"));

@@ -5,9 +5,8 @@
 use anyhow::{Context, Result};
 use clap::Parser;
 use rayon::prelude::*;
-use sha2::{Digest, Sha256};
 use std::path::PathBuf;
-use stress::matrix::{run_cell, Axes, Verdict, CSV_HEADER};
+use stress::matrix::{run_cell, Axes, CSV_HEADER};
 
 #[derive(Parser)]
 #[command(about = "Numerical-stability matrix: viscosity x dt x E x size ratio (issue 9)")]
@@ -88,31 +87,27 @@ fn main() -> Result<()> {
         csv.push('\n');
     }
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
-    let failed = results
-        .iter()
-        .filter(|r| matches!(r.verdict, Verdict::Failed(_)))
-        .count();
-    let refused = results
-        .iter()
-        .filter(|r| matches!(r.verdict, Verdict::Refused(_)))
-        .count();
-    let stopped = results
-        .iter()
-        .filter(|r| matches!(r.verdict, Verdict::Stopped(_)))
-        .count();
-    let md = stress::matrix::markdown(&results);
-    let sha: String = Sha256::digest(csv.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    let prov = format!(
-        "{{\n  \"code_version\": \"stress {}\",\n  \"dem_version\": \"{}\",\n  \"command\": \"{}\",\n  \"axes\": \"{:?}\",\n  \"cells\": {n},\n  \"bounded\": {},\n  \"refused\": {refused},\n  \"stopped\": {stopped},\n  \"failed\": {failed},\n  \"matrix_csv_sha256\": \"{sha}\"\n}}\n",
-        env!("CARGO_PKG_VERSION"),
-        dem::CODE_VERSION,
-        std::env::args().collect::<Vec<_>>().join(" "),
-        axes,
-        n - failed - refused - stopped
+    // Cells per verdict.
+    let count = |name: &str| results.iter().filter(|r| r.verdict.name() == name).count();
+    let (bounded, refused, stopped, failed) = (
+        count("bounded"),
+        count("refused"),
+        count("stopped"),
+        count("failed"),
     );
+    let md = stress::matrix::markdown(&results);
+    let prov = serde_json::to_string_pretty(&serde_json::json!({
+        "code_version": format!("stress {}", env!("CARGO_PKG_VERSION")),
+        "dem_version": dem::CODE_VERSION,
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "axes": format!("{axes:?}"),
+        "cells": n,
+        "bounded": bounded,
+        "refused": refused,
+        "stopped": stopped,
+        "failed": failed,
+        "matrix_csv_sha256": dem::output::sha256_bytes(csv.as_bytes()),
+    }))? + "\n";
     for (name, text) in [
         ("matrix.csv", &csv),
         ("matrix.md", &md),
@@ -121,8 +116,7 @@ fn main() -> Result<()> {
         dem::output::atomic_write(&a.out.join(name), text.as_bytes())?;
     }
     eprintln!(
-        "stress-matrix: {} bounded, {refused} refused up front, {stopped} stopped by a guard, {failed} failed silently -> {}",
-        n - failed - refused - stopped,
+        "stress-matrix: {bounded} bounded, {refused} refused up front, {stopped} stopped by a guard, {failed} failed silently -> {}",
         a.out.display()
     );
     if failed > 0 {

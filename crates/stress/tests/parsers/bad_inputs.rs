@@ -36,7 +36,10 @@ fn half(text: &str) -> String {
 }
 
 fn fine(text: &str) -> String {
-    match shear_cell::config::load(text, None).and_then(|c| c.resolve()) {
+    fine_with_preset(text, None)
+}
+fn fine_with_preset(text: &str, preset: Option<&str>) -> String {
+    match shear_cell::config::load(text, preset).and_then(|c| c.resolve()) {
         Ok(_) => "accepted".into(),
         Err(e) => format!("{e:#}"),
     }
@@ -78,15 +81,9 @@ fn scene(text: &str) -> String {
     }
 }
 fn sweep(text: &str) -> String {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("sweep.csv");
-    std::fs::write(&path, text).unwrap();
-    match closure_fit::sweep_data::read_sweeps(std::slice::from_ref(&path), &Default::default()) {
-        Ok(_) => "accepted".into(),
-        // The temporary folder's name changes per run.
-        Err(e) => e
-            .to_string()
-            .replace(&path.display().to_string(), "sweep.csv"),
+    match crate::read_sweep_text(text) {
+        Ok(()) => "accepted".into(),
+        Err(e) => e,
     }
 }
 
@@ -130,12 +127,10 @@ fn every_bad_input_gives_its_documented_error() {
         (
             // Found by the fuzzer (seed 2, case 2,929): the message named no key.
             "fine: a preset that is not a table",
-            shear_cell::config::load(
+            fine_with_preset(
                 &set(&pipeline, "fine.preset.quick", f(f64::NAN)),
                 Some("quick"),
-            )
-            .map(|_| "accepted".to_string())
-            .unwrap_or_else(|e| format!("{e:#}")),
+            ),
             "fine.preset.quick must be a table ([fine.preset.quick]), got a float",
         ),
         (

@@ -151,14 +151,7 @@ proptest! {
             key: edited.column,
             inner: Vec::new(),
         };
-        check(&m, &["inertial_number", "viscous_number"], move |t| {
-            let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-            let path = dir.path().join("sweep.csv");
-            std::fs::write(&path, t).map_err(|e| e.to_string())?;
-            closure_fit::sweep_data::read_sweeps(&[path], &Default::default())
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        })?;
+        check(&m, &["inertial_number", "viscous_number"], move |t| crate::read_sweep_text(&t))?;
     }
 }
 

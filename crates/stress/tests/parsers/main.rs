@@ -14,3 +14,17 @@ pub fn root() -> PathBuf {
 pub fn read(rel: &str) -> String {
     std::fs::read_to_string(root().join(rel)).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
+
+/// A `sweep.csv` text read as `closure-fit fit` reads it, from a file in a temporary
+/// folder; the error names the file `sweep.csv` (the folder's name changes per run).
+pub fn read_sweep_text(text: &str) -> Result<(), String> {
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let path = dir.path().join("sweep.csv");
+    std::fs::write(&path, text).map_err(|e| e.to_string())?;
+    closure_fit::sweep_data::read_sweeps(std::slice::from_ref(&path), &Default::default())
+        .map(|_| ())
+        .map_err(|e| {
+            e.to_string()
+                .replace(&path.display().to_string(), "sweep.csv")
+        })
+}
