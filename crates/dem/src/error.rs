@@ -25,6 +25,20 @@ pub enum DemError {
         hertz_s: f64,
         lubrication_s: f64,
     },
+    /// The scene's fastest expected collision would reach the overlap guard.
+    #[error(
+        "a head-on Hertz collision of two of the smallest spheres (d = {diameter_m:.4e} m) at \
+         the impact speed {impact_speed_m_s:.4e} m/s (time.max_impact_speed_m_s or twice the \
+         fastest initial speed) overlaps {overlap_fraction:.4} of their diameter, above \
+         contact.max_overlap_fraction = {allowed}, where the run would stop: the material is \
+         too soft for that speed (raise youngs_modulus_pa or lower the speeds)"
+    )]
+    CollisionOverlap {
+        diameter_m: f64,
+        impact_speed_m_s: f64,
+        overlap_fraction: f64,
+        allowed: f64,
+    },
     /// Two particles overlap more than allowed at start.
     #[error(
         "particles {a} and {b} overlap by {overlap_fraction:.4} of the smaller diameter at start \

@@ -209,7 +209,33 @@ pub fn restitution_clamped(alpha: f64) -> f64 {
 }
 
 /// alpha(e) for the clamped dashpot, by bisection on [`restitution_clamped`] (monotone in alpha).
+///
+/// Memoised per process by the bits of e: one solve costs ~20 ms (about 25 collision
+/// integrations) and every material pair of every scene build asked for it again, which was
+/// 98% of building the example scenes (`perf` on `dem check examples/mini_gyratory.toml`).
+/// The function is pure, so the cache returns the very bits a solve would.
 pub fn alpha_clamped(e: f64) -> f64 {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static SOLVED: OnceLock<Mutex<HashMap<u64, f64>>> = OnceLock::new();
+    let cache = SOLVED.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(&a) = cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .get(&e.to_bits())
+    {
+        return a;
+    }
+    // Solved outside the lock: two threads may both solve one e, to the same bits.
+    let a = solve_alpha_clamped(e);
+    cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(e.to_bits(), a);
+    a
+}
+
+fn solve_alpha_clamped(e: f64) -> f64 {
     if e >= 1.0 {
         return 0.0;
     }
@@ -251,6 +277,15 @@ mod tests {
             "{}",
             alpha_clamped(0.7)
         );
+    }
+
+    #[test]
+    fn memoised_alpha_is_the_solved_one() {
+        for e in [0.1, 0.5, 0.9, 1.0] {
+            let solved = solve_alpha_clamped(e);
+            assert_eq!(alpha_clamped(e).to_bits(), solved.to_bits());
+            assert_eq!(alpha_clamped(e).to_bits(), solved.to_bits(), "cached");
+        }
     }
 
     #[test]

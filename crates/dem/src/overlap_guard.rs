@@ -96,10 +96,12 @@ mod tests {
     /// Two spheres meeting head-on at 1 m/s (examples/two_spheres.toml) reach a peak
     /// overlap of at most 3.0e-6 m, 1.49e-3 of the diameter (undamped Hertz,
     /// (15 m* v^2 / (16 E* sqrt(R*)))^(2/5); damping lowers it): a bound of 1e-3 stops the
-    /// run at a check step naming both, and the default bound lets it through.
-    fn two_spheres(contact: &str) -> String {
+    /// run at a check step naming both, and the default bound lets it through. The build
+    /// refuses that bound at the declared 1 m/s (`Scene::build`'s collision check); declared
+    /// at 0.5 m/s (8.6e-4 d), the scene builds and the guard has to catch the collision.
+    fn two_spheres(time: &str, contact: &str) -> String {
         format!(
-            "schema_version = 1\n[time]\nduration_s = 2.0e-5\ndt_s = 2.0e-9\n{contact}\n[domain]\n\
+            "schema_version = 1\n[time]\nduration_s = 2.0e-5\ndt_s = 2.0e-9\n{time}\n{contact}\n[domain]\n\
              lo_m = [-0.01, -0.01, -0.01]\nhi_m = [0.01, 0.01, 0.01]\n[[material]]\nname = \"granite\"\n\
              [[particle]]\npos_m = [-0.0010025, 0.0, 0.0]\nvel_m_s = [0.5, 0.0, 0.0]\nradius_m = 0.001\n\
              [[particle]]\npos_m = [0.0010025, 0.0, 0.0]\nvel_m_s = [-0.5, 0.0, 0.0]\nradius_m = 0.001\n"
@@ -122,15 +124,26 @@ mod tests {
 
     #[test]
     fn a_deep_overlap_stops_the_run_at_a_check_step_naming_both_particles() {
-        let (ok, worst) = run(&two_spheres(""));
+        let (ok, worst) = run(&two_spheres("", ""));
         assert!(ok.is_ok());
         assert!(
             worst > 1.0e-3 && worst < 1.49e-3,
             "peak overlap fraction {worst}"
         );
-        let (err, _) = run(&two_spheres(
-            "[contact]\nmax_initial_overlap_fraction = 0.0\nmax_overlap_fraction = 1.0e-3",
-        ));
+        let tight = "[contact]\nmax_initial_overlap_fraction = 0.0\nmax_overlap_fraction = 1.0e-3";
+        match Scene::from_toml(&two_spheres("", tight), "t")
+            .unwrap()
+            .build()
+        {
+            Err(DemError::CollisionOverlap {
+                overlap_fraction, ..
+            }) => assert!(
+                (overlap_fraction - 1.493e-3).abs() < 1e-6,
+                "{overlap_fraction}"
+            ),
+            other => panic!("not refused up front: {:?}", other.map(|_| ())),
+        }
+        let (err, _) = run(&two_spheres("max_impact_speed_m_s = 0.5", tight));
         match err {
             Err(DemError::Unstable { step, message }) => {
                 assert_eq!(step % super::GUARD_EVERY_STEPS, 0);
@@ -152,6 +165,7 @@ mod tests {
     fn the_bound_is_checked_against_the_initial_one() {
         let e = Scene::from_toml(
             &two_spheres(
+                "",
                 "[contact]\nmax_initial_overlap_fraction = 0.02\nmax_overlap_fraction = 0.01",
             ),
             "t",

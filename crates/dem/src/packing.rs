@@ -71,6 +71,18 @@ impl SizeDistribution {
         Ok(())
     }
 
+    /// The smallest diameter the distribution can draw.
+    pub fn min_diameter(&self) -> f64 {
+        match self {
+            SizeDistribution::Uniform { min_m, .. } => *min_m,
+            SizeDistribution::Normal { mean_m, std_m } => mean_m - 2.0 * std_m,
+            SizeDistribution::Classes { diameters_m, .. } => diameters_m
+                .iter()
+                .map(|d| d[0])
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
     pub fn max_diameter(&self) -> f64 {
         match self {
             SizeDistribution::Uniform { max_m, .. } => *max_m,
@@ -169,6 +181,52 @@ pub fn random_packing(
     )
 }
 
+/// Most spheres one packing may ask for. Beyond this the radii alone take gigabytes before
+/// the first placement, and a scene of 10^8 spheres is past any run this engine targets
+/// (about 1 KiB per particle: 100 GB); such a count is a typo, not a request.
+pub const MAX_PACKING_COUNT: usize = 100_000_000;
+
+/// Refuse, before drawing anything, a count that cannot fit: even at the smallest diameter
+/// the spheres' own volume would exceed the box's (on a periodic axis a sphere may
+/// straddle the box by up to its diameter). A necessary condition only: random placement
+/// jams far below it (~0.38 solid fraction for equal spheres), and the attempts bound
+/// catches those; this one turns a count off by orders of magnitude (the parser fuzzer's
+/// 200 x 10^6, which took minutes to fail) into an immediate error.
+fn check_can_fit(
+    count: usize,
+    dist: &SizeDistribution,
+    (lo, hi): (Vec3, Vec3),
+    domain: &Domain,
+    field: &str,
+) -> Result<()> {
+    if count > MAX_PACKING_COUNT {
+        return Err(DemError::invalid(
+            format!("{field}.count"),
+            format!("must be <= {MAX_PACKING_COUNT}, got {count}"),
+        ));
+    }
+    let dmin = dist.min_diameter();
+    let pad = dist.max_diameter();
+    // A box too thin for one sphere gets the placement's own error, naming box_hi_m.
+    if (0..3).any(|a| !domain.periodic[a] && hi[a] - lo[a] < pad) {
+        return Ok(());
+    }
+    let box_volume: f64 = (0..3)
+        .map(|a| (hi[a] - lo[a]).max(0.0) + if domain.periodic[a] { pad } else { 0.0 })
+        .product();
+    let spheres = count as f64 * std::f64::consts::PI / 6.0 * dmin.powi(3);
+    if spheres > box_volume {
+        return Err(DemError::invalid(
+            format!("{field}.count"),
+            format!(
+                "{count} spheres of diameter at least {dmin:.4e} m have a volume of {spheres:.4e} \
+                 m^3, more than the box's {box_volume:.4e} m^3: lower count or enlarge the box"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// [`random_packing`], with every sphere also inside `region` when given (candidates
 /// outside it count as attempts).
 #[allow(clippy::too_many_arguments)]
@@ -182,6 +240,7 @@ pub fn random_packing_in(
     max_attempts: u64,
     field: &str,
 ) -> Result<Vec<(Vec3, f64)>> {
+    check_can_fit(count, dist, (lo, hi), domain, field)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut radii: Vec<f64> = (0..count).map(|_| 0.5 * dist.sample(&mut rng)).collect();
     radii.sort_by(|a, b| b.total_cmp(a));
@@ -275,6 +334,43 @@ pub fn random_packing_in(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_count_that_cannot_fit_is_refused_before_drawing() {
+        let domain = Domain {
+            lo: Vec3::zeros(),
+            hi: Vec3::new(0.01, 0.01, 0.01),
+            periodic: [true, true, false],
+        };
+        let dist = SizeDistribution::Uniform {
+            min_m: 1e-3,
+            max_m: 1.5e-3,
+        };
+        let b = (Vec3::zeros(), Vec3::new(0.01, 0.01, 0.006));
+        // 200 x 10^6 spheres (the fuzzer's case): refused at once, naming the count.
+        let t = std::time::Instant::now();
+        let e = random_packing(200_000_000, &dist, b, &domain, 1, 10_000_000, "packing[1]")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`packing[1].count`") && e.contains("must be <="),
+            "{e}"
+        );
+        let e = random_packing(2_000_000, &dist, b, &domain, 1, 10_000_000, "packing[1]")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("`packing[1].count`") && e.contains("more than the box"),
+            "{e}"
+        );
+        assert!(t.elapsed().as_secs_f64() < 30.0, "took {:?}", t.elapsed());
+        // 1.0 mm spheres: the box (0.01 + 0.0015)^2 x 0.006 m^3 holds 1,515.5 by volume; one
+        // more is refused, the bound itself is not (placement fails later, by attempts).
+        assert!(check_can_fit(1_515, &dist, b, &domain, "p").is_ok());
+        assert!(check_can_fit(1_516, &dist, b, &domain, "p").is_err());
+        let ok = random_packing(200, &dist, b, &domain, 1, 10_000_000, "packing[1]").unwrap();
+        assert_eq!(ok.len(), 200);
+    }
 
     /// Spheres packed into a tilted cylinder lie inside it entirely and do not overlap.
     #[test]

@@ -10,7 +10,7 @@ use crate::material::{DampingModel, Material};
 use crate::packing::{random_packing_in, SizeDistribution};
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
-use crate::timestep::{limits, lubrication_step, TimeStepLimits};
+use crate::timestep::{collision_overlap, limits, lubrication_step, TimeStepLimits};
 use crate::walls::{Shape, Wall};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
@@ -799,6 +799,20 @@ impl Scene {
                 hertz_s: lim.hertz_s,
                 lubrication_s: lim.lubrication_s,
             });
+        }
+        // Refused up front rather than stopped by the overlap guard mid-run: the collision
+        // the time step is sized for would already pass the guard's bound.
+        if let Some((ov, d)) =
+            collision_overlap(&sim.particles, &sim.materials, &sim.pair_table, v_impact)
+        {
+            if ov > c.max_overlap_fraction {
+                return Err(DemError::CollisionOverlap {
+                    diameter_m: d,
+                    impact_speed_m_s: v_impact,
+                    overlap_fraction: ov,
+                    allowed: c.max_overlap_fraction,
+                });
+            }
         }
         sim.dt = dt;
         if let Some((a, b, ov)) = sim.max_pair_overlap() {

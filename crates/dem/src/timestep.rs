@@ -46,14 +46,62 @@ pub fn rayleigh_step(radius: f64, m: &Material) -> f64 {
         / (0.1631 * m.poisson_ratio + 0.8766)
 }
 
+/// Reduced radius and mass of two equal spheres of radius r.
+fn equal_pair(radius: f64, m: &Material) -> (f64, f64) {
+    let mass = m.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
+    (0.5 * radius, 0.5 * mass)
+}
+
+/// Peak overlap of an undamped head-on Hertz collision of two equal spheres of radius r
+/// closing at speed v: delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5} (Hertz; the energy
+/// m* v^2 / 2 stored as (8/15) E* sqrt(R*) delta^{5/2}). Damping only lowers it.
+pub fn hertz_peak_overlap(radius: f64, m: &Material, pc: &PairConstants, v: f64) -> f64 {
+    let (r_eff, m_eff) = equal_pair(radius, m);
+    (15.0 * m_eff * v * v / (16.0 * pc.e_star() * r_eff.sqrt())).powf(0.4)
+}
+
 /// Hertz central-difference limit for a pair of equal spheres of radius r at impact speed v.
 pub fn hertz_step(radius: f64, m: &Material, pc: &PairConstants, v: f64) -> f64 {
-    let mass = m.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3);
-    let (r_eff, m_eff) = (0.5 * radius, 0.5 * mass);
+    let (r_eff, m_eff) = equal_pair(radius, m);
     let kn = pc.kn_coef * r_eff.sqrt();
-    let delta_max = (15.0 * m_eff * v * v / (16.0 * pc.e_star() * r_eff.sqrt())).powf(0.4);
+    let delta_max = hertz_peak_overlap(radius, m, pc, v);
     let omega = (1.5 * kn * delta_max.sqrt() / m_eff).sqrt();
     2.0 / omega
+}
+
+/// Smallest sphere radius of material k, if it has any sphere.
+fn smallest_radius(p: &Particles, k: usize) -> Option<f64> {
+    let r = p
+        .radius
+        .iter()
+        .zip(&p.material)
+        .filter(|(_, &mm)| mm as usize == k)
+        .map(|(&r, _)| r)
+        .fold(f64::INFINITY, f64::min);
+    r.is_finite().then_some(r)
+}
+
+/// The deepest overlap, over the diameter, of the collision the Hertz limit is evaluated
+/// at (two of the smallest spheres of one material, head-on at `v`), and that diameter.
+/// Under Hertz's law delta_max / d does not depend on the size (delta_max scales as
+/// r v^{4/5} E*^{-2/5}); a sphere meeting a plane wall at v would go 2^{1/5} (15%) deeper.
+pub fn collision_overlap(
+    p: &Particles,
+    materials: &[Material],
+    table: &[PairConstants],
+    v: f64,
+) -> Option<(f64, f64)> {
+    let nm = materials.len();
+    let mut worst: Option<(f64, f64)> = None;
+    for (k, m) in materials.iter().enumerate() {
+        if let Some(r) = smallest_radius(p, k) {
+            let fraction = hertz_peak_overlap(r, m, &table[k * nm + k], v) / (2.0 * r);
+            if worst.is_none_or(|(f, _)| fraction > f) {
+                worst = Some((fraction, 2.0 * r));
+            }
+        }
+    }
+    worst
 }
 
 /// Limits for the smallest sphere of each material in the scene, at impact speed `v`.
@@ -67,14 +115,7 @@ pub fn limits(
     let mut rayleigh_s = f64::INFINITY;
     let mut hertz_s = f64::INFINITY;
     for (k, m) in materials.iter().enumerate() {
-        let r = p
-            .radius
-            .iter()
-            .zip(&p.material)
-            .filter(|(_, &mm)| mm as usize == k)
-            .map(|(&r, _)| r)
-            .fold(f64::INFINITY, f64::min);
-        if r.is_finite() {
+        if let Some(r) = smallest_radius(p, k) {
             rayleigh_s = rayleigh_s.min(rayleigh_step(r, m));
             hertz_s = hertz_s.min(hertz_step(r, m, &table[k * nm + k], v));
         }
@@ -166,6 +207,35 @@ mod tests {
         let g = Material::granite();
         let dt = 0.2 * rayleigh_step(0.5e-3, &g);
         assert!((dt / 1.6e-7 - 1.0).abs() < 0.02, "{dt}");
+    }
+
+    #[test]
+    fn peak_overlap_matches_an_integrated_collision() {
+        // Undamped head-on collision of equal spheres, integrated by velocity Verlet at
+        // 1e-4 of the contact time: the peak overlap is Hertz's within 1e-4 (the
+        // integrator's error at that step is ~1e-8; the peak falls between steps).
+        let g = Material {
+            youngs_modulus_pa: 1e6,
+            ..Material::granite()
+        };
+        let pc = PairConstants::new(&g, &g, DampingModel::TsujiClamped);
+        let (r, v) = (0.625e-3, 2.0);
+        let (r_eff, m_eff) = equal_pair(r, &g);
+        let kn = pc.kn_coef * r_eff.sqrt();
+        let expect = hertz_peak_overlap(r, &g, &pc, v);
+        let dt = 1e-4 * 3.0 * expect / v;
+        let (mut x, mut u, mut a, mut peak) = (0.0f64, v, 0.0f64, 0.0f64);
+        while u > 0.0 || x > peak * 0.5 {
+            x += u * dt + 0.5 * a * dt * dt;
+            let an = -kn * x.max(0.0).powf(1.5) / m_eff;
+            u += 0.5 * (a + an) * dt;
+            a = an;
+            peak = peak.max(x);
+        }
+        assert!((peak / expect - 1.0).abs() < 1e-4, "{peak} {expect}");
+        // delta/d does not depend on the size.
+        let f = |r: f64| hertz_peak_overlap(r, &g, &pc, v) / (2.0 * r);
+        assert!((f(0.1e-3) / f(10e-3) - 1.0).abs() < 1e-12);
     }
 
     #[test]

@@ -146,6 +146,13 @@ fn bad_input_is_refused_naming_the_field_and_writes_nothing() {
         (GOOD.replace("pos_m = [0.0011, 0.0, 0.0]", "pos_m = [0.0005, 0.0, 0.0]"), "particles 0 and 1 overlap"),
         (GOOD.replace("duration_s = 1.0e-6", "duration_s = 1.0e-6\ndt_s = 1.0e-3"), "above the stability limit"),
         (GOOD.replace("schema_version = 1", "schema_version = 9"), "schema_version"),
+        // 1 MPa spheres meeting at 20 m/s overlap ~0.9 d under Hertz: refused before the
+        // first step, not stopped by the overlap guard in the run.
+        (
+            GOOD.replace("duration_s = 1.0e-6", "duration_s = 1.0e-6\nmax_impact_speed_m_s = 20.0")
+                + "[[material]]\nname = \"granite\"\nyoungs_modulus_pa = 1.0e6\n",
+            "above contact.max_overlap_fraction = 0.25",
+        ),
         (GOOD.replace("[[particle]]\npos_m = [-0.0011", "[[particle]]\nmaterial = \"basalt\"\npos_m = [-0.0011"), "no [[material]] named `basalt`"),
         (
             GOOD.to_string() + "[[wall]]\ntype = \"cylinder\"\ncenter_m = [0.0, 0.0, 0.0]\naxis = [0.0, 0.0, 1.0]\n",

@@ -1,5 +1,6 @@
 //! The numerical-stability matrix (issue 9): fluid viscosity x time step x Young's modulus x
-//! size ratio, for a two-particle collision and a dense, sheared, collisional box. Each cell
+//! size ratio, for a two-particle collision (at two speeds) and a dense, sheared,
+//! collisional box. Each cell
 //! is either refused when the scene is built (the message must name the limit it breaks) or
 //! runs to its end with finite state, speeds bounded by the driving ones and no energy made
 //! by the integrator. A run guard stopping the cell with its diagnostic is loud but not
@@ -25,15 +26,30 @@ pub const SPEED_FACTOR: f64 = 10.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Case {
+    /// Head-on pair closing at 2 x 0.5 m/s.
     TwoParticles,
+    /// The same pair closing at 2 x 5 m/s: where a soft material's Hertz overlap at the
+    /// declared impact speed passes the overlap guard, the scene is refused when built.
+    FastPair,
     ShearedBox,
 }
 
 impl Case {
+    pub const ALL: [Case; 3] = [Case::TwoParticles, Case::FastPair, Case::ShearedBox];
+
     pub fn name(self) -> &'static str {
         match self {
             Case::TwoParticles => "two_particles",
+            Case::FastPair => "fast_pair",
             Case::ShearedBox => "sheared_box",
+        }
+    }
+
+    /// The driving speed: each sphere of a pair, the box's free spheres and its top wall.
+    pub fn speed_m_s(self) -> f64 {
+        match self {
+            Case::FastPair => 5.0,
+            Case::TwoParticles | Case::ShearedBox => 0.5,
         }
     }
 }
@@ -111,7 +127,7 @@ pub struct Axes {
 impl Default for Axes {
     fn default() -> Self {
         Axes {
-            cases: vec![Case::TwoParticles, Case::ShearedBox],
+            cases: Case::ALL.to_vec(),
             viscosities: VISCOSITIES.to_vec(),
             dt_factors: DT_FACTORS.to_vec(),
             moduli: MODULI.to_vec(),
@@ -147,7 +163,6 @@ impl Axes {
     }
 }
 
-const SPEED_M_S: f64 = 0.5;
 const SEED: u64 = 9;
 
 fn scene_text(c: &Cell, time: &str) -> String {
@@ -161,20 +176,22 @@ fn scene_text(c: &Cell, time: &str) -> String {
         c.max_overlap_fraction, c.youngs_modulus_pa
     );
     match c.case {
-        Case::TwoParticles => {
-            // Head-on, 0.2 mm apart (inside the lubrication range), closing at 2 x 0.5 m/s.
+        Case::TwoParticles | Case::FastPair => {
+            // Head-on, 0.2 mm apart (inside the lubrication range), closing at 2 x speed.
+            let speed = c.case.speed_m_s();
             let (r1, r2) = (0.5e-3, 0.5e-3 * c.size_ratio);
             let gap = 0.2e-3;
             format!(
                 "schema_version = 1\nseed = {SEED}\n[time]\n{time}\n[domain]\nlo_m = [-0.01, -0.01, -0.01]\n\
                  hi_m = [0.01, 0.01, 0.01]\n{material}{fluid}\
-                 [[particle]]\npos_m = [{:e}, 0.0, 0.0]\nvel_m_s = [{SPEED_M_S}, 0.0, 0.0]\nradius_m = {r1:e}\n\
-                 [[particle]]\npos_m = [{:e}, 0.0, 0.0]\nvel_m_s = [-{SPEED_M_S}, 0.0, 0.0]\nradius_m = {r2:e}\n",
+                 [[particle]]\npos_m = [{:e}, 0.0, 0.0]\nvel_m_s = [{speed}, 0.0, 0.0]\nradius_m = {r1:e}\n\
+                 [[particle]]\npos_m = [{:e}, 0.0, 0.0]\nvel_m_s = [-{speed}, 0.0, 0.0]\nradius_m = {r2:e}\n",
                 -(r1 + 0.5 * gap),
                 r2 + 0.5 * gap
             )
         }
         Case::ShearedBox => {
+            let speed = c.case.speed_m_s();
             // Free spheres of mean diameter 1.25 mm whatever the ratio, at a solid fraction
             // of ~0.3 (about what random placement reaches) in a 10 x 10 x 9 mm box between
             // rough walls of glued 1.25 mm spheres; the top wall slides at 0.5 m/s under
@@ -197,7 +214,7 @@ fn scene_text(c: &Cell, time: &str) -> String {
             format!(
                 "schema_version = 1\nseed = {SEED}\n[time]\n{time}\n[domain]\nlo_m = [0.0, 0.0, 0.0]\n\
                  hi_m = [0.01, 0.01, 0.016]\nperiodic = [true, true, false]\n{material}{fluid}\
-                 [[group]]\nname = \"bottom\"\n[[group]]\nname = \"top\"\nvelocity_m_s = [{SPEED_M_S}, 0.0, 0.0]\n\
+                 [[group]]\nname = \"bottom\"\n[[group]]\nname = \"top\"\nvelocity_m_s = [{speed}, 0.0, 0.0]\n\
                  load = {{ force_n = [0.0, 0.0, -0.01], mass_kg = 3.0e-5 }}\n\
                  [[packing]]\ncount = 40\nbox_lo_m = [0.0, 0.0, 0.0]\nbox_hi_m = [0.01, 0.01, 0.0025]\n{wall}\ngroup = \"bottom\"\n\
                  [[packing]]\ncount = {count}\nbox_lo_m = [0.0, 0.0, 0.0025]\nbox_hi_m = [0.01, 0.01, 0.0115]\n{dia}\n\
@@ -212,7 +229,7 @@ fn scene_text(c: &Cell, time: &str) -> String {
 fn steps_for(c: &Cell, dt: f64) -> u64 {
     match c.case {
         // Closing the gap, the contact (at most a few ms at 1 MPa) and separation.
-        Case::TwoParticles => ((4e-3 / dt).ceil() as u64).clamp(1_000, 400_000),
+        Case::TwoParticles | Case::FastPair => ((4e-3 / dt).ceil() as u64).clamp(1_000, 400_000),
         Case::ShearedBox => 20_000,
     }
 }
@@ -251,7 +268,8 @@ pub fn run_cell(cell: Cell) -> CellResult {
     let (mut sim, dt, limit) = match build(&cell) {
         Ok(b) => b,
         Err(m) => {
-            let named = m.contains("limit") || m.contains('`');
+            // The time-step refusal names "the stability limit"; the others their key.
+            let named = m.contains("limit") || crate::guard::names_a_field(&m);
             let v = if named {
                 Verdict::Refused(m)
             } else {
@@ -270,13 +288,13 @@ pub fn run_cell(cell: Cell) -> CellResult {
                     rng.random::<f64>() - 0.5,
                     rng.random::<f64>() - 0.5,
                 );
-                p.vel[i] = SPEED_M_S * d.normalize();
+                p.vel[i] = cell.case.speed_m_s() * d.normalize();
             }
         }
         sim.initialize();
     }
     let steps = steps_for(&cell, dt);
-    let bound = SPEED_FACTOR * SPEED_M_S;
+    let bound = SPEED_FACTOR * cell.case.speed_m_s();
     let (mut max_force, mut max_speed, mut max_overlap) = (0.0f64, 0.0f64, 0.0f64);
     let mut failed = None;
     let mut done = 0;
@@ -379,7 +397,7 @@ fn present(rows: &[&CellResult], f: impl Fn(&Cell) -> f64) -> Vec<f64> {
 /// front, `stop` stopped by a guard, `FAIL` failed silently), then the reasons.
 pub fn markdown(results: &[CellResult]) -> String {
     let mut s = String::new();
-    for case in [Case::TwoParticles, Case::ShearedBox] {
+    for case in Case::ALL {
         let rows: Vec<&CellResult> = results.iter().filter(|r| r.cell.case == case).collect();
         if rows.is_empty() {
             continue;

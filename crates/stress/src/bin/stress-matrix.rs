@@ -25,7 +25,7 @@ struct Args {
     moduli: Option<Vec<f64>>,
     #[arg(long, value_delimiter = ',')]
     size_ratios: Option<Vec<f64>>,
-    /// Only this case (`two_particles` or `sheared_box`).
+    /// Only this case (`two_particles`, `fast_pair` or `sheared_box`).
     #[arg(long)]
     case: Option<String>,
     /// The overlap guard of every cell (default the engine's).
@@ -55,7 +55,7 @@ fn main() -> Result<()> {
         axes.cases.retain(|k| k.name() == c);
         anyhow::ensure!(
             !axes.cases.is_empty(),
-            "--case must be two_particles or sheared_box, got {c}"
+            "--case must be two_particles, fast_pair or sheared_box, got {c}"
         );
     }
     let mut cells = axes.cells();

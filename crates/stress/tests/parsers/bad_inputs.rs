@@ -112,7 +112,14 @@ fn every_bad_input_gives_its_documented_error() {
         (
             "fine: negative diameter",
             fine(&set(&pipeline, "fine.diameter_mean_m", f(-1.25e-3))),
-            "fine.diameter_mean_m must be finite and > 0, got -0.00125",
+            "fine.diameter_mean_m must be in [1e-6, 1] m, got -0.00125",
+        ),
+        (
+            // Found by the fuzzer (seed 2, case 17,411): an infinite cell reached the wall
+            // builder and indexed out of bounds. Any value above the bound takes the same path.
+            "fine: huge diameter",
+            fine(&set(&pipeline, "fine.diameter_mean_m", f(1e3))),
+            "fine.diameter_mean_m must be in [1e-6, 1] m, got 1000",
         ),
         (
             "fine: zero density",
