@@ -218,20 +218,19 @@ pub fn alpha_clamped(e: f64) -> f64 {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
     static SOLVED: OnceLock<Mutex<HashMap<u64, f64>>> = OnceLock::new();
-    let cache = SOLVED.get_or_init(|| Mutex::new(HashMap::new()));
-    if let Some(&a) = cache
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .get(&e.to_bits())
-    {
+    // A poisoned lock still holds only finished solves.
+    let cache = || {
+        SOLVED
+            .get_or_init(|| Mutex::new(HashMap::new()))
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+    };
+    if let Some(&a) = cache().get(&e.to_bits()) {
         return a;
     }
     // Solved outside the lock: two threads may both solve one e, to the same bits.
     let a = solve_alpha_clamped(e);
-    cache
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .insert(e.to_bits(), a);
+    cache().insert(e.to_bits(), a);
     a
 }
 

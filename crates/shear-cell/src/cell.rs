@@ -195,17 +195,6 @@ pub fn geometry(cfg: &FineConfig) -> Result<CellGeometry> {
     let length = (v_free / (PHI_SIZING * cfg.gap_m())).sqrt();
     let h_max = cfg.diameter_mean_m; // lubrication range, default <d>
     let need = 2.0 * (dmax + 1e-4 + h_max);
-    // The config's bounds keep this finite; checked here too, so that no later bound can
-    // let an infinite cell reach the wall builder's grid.
-    if !length.is_finite() {
-        bail!(
-            "fine.particle_count = {}, diameter_mean_m = {} and gap_diameters = {} give a \
-             periodic length of {length:e} m",
-            cfg.particle_count,
-            cfg.diameter_mean_m,
-            cfg.gap_diameters
-        );
-    }
     if length <= need {
         bail!(
             "fine.particle_count = {} with gap_diameters = {} gives a periodic length of {:.3e} m; it must exceed \

@@ -199,9 +199,6 @@ pub fn load(text: &str, preset: Option<&str>) -> Result<FineConfig> {
     Ok(cfg)
 }
 
-/// Allowed `fine.diameter_mean_m`, m (see `validate`; the message spells it out).
-pub const DIAMETER_RANGE_M: (f64, f64) = (1e-6, 1.0);
-
 impl FineConfig {
     pub fn validate(&self) -> Result<()> {
         let pos = |v: f64, f: &str| -> Result<()> {
@@ -225,9 +222,11 @@ impl FineConfig {
         // A bound, not only > 0: the cell's volumes go as count x d^3, which overflows for
         // a finite d near 1e100 (the fuzzer's 1e300 reached the wall builder as an
         // infinite cell and indexed out of bounds). [1 um, 1 m] is wider than any fine
-        // aggregate (FAM spheres are below 2.36 mm) and keeps every derived length finite.
+        // aggregate (FAM spheres are below 2.36 mm) and keeps every derived length finite
+        // (with particle_count <= 50,000 and gap_diameters >= 5), so geometry() needs no
+        // check of its own.
         let d = self.diameter_mean_m;
-        if !(DIAMETER_RANGE_M.0..=DIAMETER_RANGE_M.1).contains(&d) {
+        if !(1e-6..=1.0).contains(&d) {
             bail!("fine.diameter_mean_m must be in [1e-6, 1] m, got {d}");
         }
         if !(self.diameter_half_range_m >= 0.0 && self.diameter_half_range_m < self.diameter_mean_m)

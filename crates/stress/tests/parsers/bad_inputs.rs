@@ -115,7 +115,7 @@ fn every_bad_input_gives_its_documented_error() {
             "fine.diameter_mean_m must be in [1e-6, 1] m, got -0.00125",
         ),
         (
-            // Found by the fuzzer (seed 2, case 17,411): an infinite cell reached the wall
+            // Found by the fuzzer (seed 2, case 17,412): an infinite cell reached the wall
             // builder and indexed out of bounds. Any value above the bound takes the same path.
             "fine: huge diameter",
             fine(&set(&pipeline, "fine.diameter_mean_m", f(1e3))),
