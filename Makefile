@@ -84,7 +84,7 @@ STRESS_CASES ?= 100000
 STRESS_SEED ?= 2
 STRESS = $(RESULTS)/stress
 
-stress: ## Issue 9's stress suite at full size into RESULTS/stress/: parser fuzzing at STRESS_CASES per parser and the bad inputs, the stability matrix, the kill campaign, read-only and full folders, determinism (~4.5 h; STRESS_CASES=3000: ~35 min)
+stress: ## Issue 9's stress suite at full size into RESULTS/stress/: parser fuzzing at STRESS_CASES per parser and the bad inputs, the stability matrix, the kill campaign, read-only and full folders, determinism (~2.5 h; STRESS_CASES=3000: ~35 min)
 	@mkdir -p $(STRESS)
 	@# The log is written whole (header, then the test output) and keeps the exit status.
 	@PROPTEST_CASES=$(STRESS_CASES) PROPTEST_RNG_SEED=$(STRESS_SEED) $(CARGO) test --release -p stress > $(STRESS)/stress.log.part 2>&1; rc=$$?; \

@@ -2,7 +2,7 @@
 """Error against wall time over the levers (issue 8): the shear-cell point of
 validation/fine_cost.toml (particle count, measurement strain, stiffness number, dt safety)
 and the compactor runs of validation/coarse_sensitivity.toml (stiffness reduction, dt
-safety, the eta mapping). Reads what `make validate` wrote; writes
+safety, the gyration speed-up, the eta mapping). Reads what `make validate` wrote; writes
 results/validation/error_vs_time.{csv,md,png}. Generated, never hand-edited.
 
 Shear cell: the error of mu_eff is its shift from the reference run (4000 spheres,
@@ -12,8 +12,8 @@ the combined standard error. Compactor: the shift of the final %Gmm and of the c
 slope from `base` (E / 10, gyration x 50, dt safety 0.2); when a stiffer E / 5 run of the
 same model version exists, base's own error is read against it.
 
-Cost: particle-steps for the shear cell and steps relative to base (1 / dt) for the
-compactor, because the rows were run in several sessions on a shared machine (and the
+Cost: particle-steps for the shear cell and steps relative to base (simulated time / dt)
+for the compactor, because the rows were run in several sessions on a shared machine (and the
 compactor's base with the engine before the batched kernel): their wall seconds are kept
 but are not comparable with each other.
 
@@ -85,8 +85,8 @@ def compactor():
         out.append({
             "study": "compactor", "run": r["preset"], "particles": 462, "measure_strain": "",
             "lever": r["preset"], "wall_s": float(r["wall_s"]),
-            # Same specimen and simulated time: the step count goes as 1 / dt.
-            "cost": float(base["dt_s"]) / float(r["dt_s"]), "cost_of": "steps relative to base",
+            # Steps are simulated time / dt (the report's steps_vs_base).
+            "cost": float(r["steps_vs_base"]), "cost_of": "steps relative to base",
             "error_percent": float(r["final_gmm_percent"]) - float(ref["final_gmm_percent"]),
             "error_se_percent": "",
             "second_error_percent": float(r["gmm_slope_percent_per_decade"])
@@ -129,7 +129,8 @@ def main():
                  f"{r['cost']:.2e} | {r['wall_s']:.0f} | {r['error_percent']:+.1f} % "
                  f"({r['error_se_percent']:.1f}) | {r['second_error_percent']:+.2f} % |")
     L += ["", "## Compactor (0.15 kg, 462 spheres, 50 mm mould, 20 gyrations, gnp_0.0)\n",
-          "Cost as steps relative to base (the same specimen and simulated time: 1 / dt); wall seconds as",
+          "Cost as steps relative to base (simulated time / dt: the gyration speed-up shortens the time, the",
+          "time-step levers change dt); wall seconds as",
           "measured, one thread, two runs at a time. Only runs of base's model version are compared",
           "(coarse_sensitivity/report.md lists the stale ones).\n",
           "| run | steps / base | wall s | final %Gmm shift (points) | slope shift (%Gmm/decade) | against |",

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Coarse-scale sensitivity study (validation/coarse_sensitivity.toml): the `base` preset for
-# both binders, the mapping, stiffness and dt presets for gnp_0.0 only (PRESETS to choose
-# others: speedup_25 costs 4x per gyration, dt_safety_01 2x), two runs at a time (one thread each:
-# a run's results do not depend on its thread count), into
+# both binders, the mapping, stiffness, dt and gyration speed-up presets for gnp_0.0 only
+# (PRESETS to choose others: speedup_25 costs 4x per gyration, dt_safety_01 2x), two runs
+# at a time (one thread each: a run's results do not depend on its thread count), into
 # results/validation/coarse_sensitivity/PRESET/; then the report
 # (scripts/coarse_sensitivity_report.py). Finished binders are skipped on a rerun.
 set -euo pipefail
@@ -19,7 +19,7 @@ run() {
   echo "== coarse_sensitivity $p done"
 }
 export -f run; export bin config out
-presets=${PRESETS:-mapping_eq11 stiffness_5 stiffness_20 dt_safety_04}
+presets=${PRESETS:-mapping_eq11 stiffness_5 stiffness_20 dt_safety_04 speedup_100}
 { echo base; for p in $presets; do echo "$p --binder gnp_0.0"; done; } \
   | xargs -P "${JOBS:-2}" -I{} bash -c 'run {}'
 # A one-binder run leaves the summary to `compactor summary` (as cluster tasks do).
