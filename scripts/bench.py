@@ -6,7 +6,7 @@ size scaling, memory, neighbour rebuilds). Writes results/bench/ (CSV, PNG, prov
 Every comparison is a ratio of runs made in this one script, interleaved round by round, so
 the load of a shared machine hits both sides alike. Usage:
 
-    scripts/bench.py [--repeats 3] [--peer-steps 2000] [--quick]
+    scripts/bench.py [--repeats 3] [--peer-steps 2000] [--quick] [--out DIR] [--no-polydisperse]
 
 `--quick` runs a two-variant smoke test (seconds) instead of the matrix.
 """
@@ -342,11 +342,17 @@ def plot(rows, summary, peer_summary, footer, poly_rows):
 
 
 def main():
+    global OUT
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--peer-steps", type=int, default=2000)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=OUT,
+                    help="output folder (default results/bench; another host's run goes beside it)")
+    ap.add_argument("--no-polydisperse", action="store_true",
+                    help="skip the polydisperse study (it settles two beds first: ~7-17 min)")
     args = ap.parse_args()
+    OUT = os.path.abspath(args.out)
     if args.repeats < 1 or args.peer_steps < 1:
         sys.exit("--repeats and --peer-steps must be >= 1")
     for exe in (DEM, SHEAR_CELL):
@@ -364,6 +370,7 @@ def main():
         summary["sheared_ns_per_particle_step"] = ns
         summary["sheared_over_static_cost"] = ns / med(rows, variant="dry", particles=20000,
                                                        threads=1)
+    if not args.quick and not args.no_polydisperse:
         poly_rows = polydisperse(2)
         summary.update(poly_summary(poly_rows))
     else:
@@ -388,7 +395,8 @@ def main():
         "peer": peer_summary,
         "summary": summary,
     }
-    footer = f"dem {git}, {prov['date_utc']}, {cpu}; scripts/bench.py (results/bench/)"
+    footer = (f"dem {git}, {prov['date_utc']}, {cpu}; scripts/bench.py "
+              f"({os.path.relpath(OUT, HERE)}/)")
     prov["png"] = plot(rows, summary, peer_summary, footer, poly_rows)
     write_atomic(os.path.join(OUT, "provenance.json"), json.dumps(prov, indent=2) + "\n")
     print(json.dumps({"peer": peer_summary, "summary": summary}, indent=2))

@@ -97,6 +97,24 @@ def compactor():
     return sorted(out, key=lambda x: x["cost"])
 
 
+def provenance_footer():
+    """What the figure was made from: the script, the commit, the two input tables' hashes."""
+    import hashlib
+    import subprocess
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        rev = "unknown"
+    parts = [f"scripts/error_vs_time.py, commit {rev}"]
+    for rel in ("fine_cost/summary.csv", "coarse_sensitivity/report.csv"):
+        path = os.path.join(ROOT, rel)
+        if os.path.exists(path):
+            digest = hashlib.sha256(open(path, "rb").read()).hexdigest()[:16]
+            parts.append(f"{rel} sha256 {digest}")
+    return "; ".join(parts)
+
+
 def write_atomic(path, text):
     with open(path + ".part", "w") as f:
         f.write(text)
@@ -166,13 +184,14 @@ def main():
                    xytext=(3, 3), textcoords="offset points")
     b.plot([], [], "o", color="C0", label="|final %Gmm shift| (points)")
     b.plot([], [], "s", color="C2", label="|slope shift| (%Gmm per decade)")
-    b.set_xlabel("steps relative to base (1 / dt)")
+    b.set_xlabel("steps relative to base (simulated time / dt)")
     b.set_ylabel("shift against the reference run")
     same = len({round(r["cost"], 6) for r in co}) == 1
     b.set_title("Compactor, 462 spheres, 20 gyrations"
                 + (": one dt for all (lubrication-bound)" if same else ""))
     b.legend(fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.text(0.01, 0.005, provenance_footer(), fontsize=6, color="0.4")
     tmp = os.path.join(ROOT, "error_vs_time.part.png")
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, os.path.join(ROOT, "error_vs_time.png"))
