@@ -127,7 +127,7 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	$(MAKE) validate-coarse
 	python3 scripts/error_vs_time.py $(VAL)
 
-validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~80 min) into results/validation/coarse_sensitivity/
+validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~100 min) into results/validation/coarse_sensitivity/
 	scripts/validate_coarse.sh
 
 bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~6 min, +7 once for the polydisperse beds; writes results/bench/)
