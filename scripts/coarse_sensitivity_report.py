@@ -40,17 +40,23 @@ def mean(v):
 
 
 base = rows("base", "gnp_0.0")
-model = prov("base", "gnp_0.0")["model_version"]
+base_pv = prov("base", "gnp_0.0")
+model = base_pv["model_version"]
+# Steps: the fill's simulated time plus the compaction's (the curve's clock starts again
+# after the fill), over dt. A gyration speed-up shortens the compaction (and, with
+# eta_fl / speed-up, changes the fill), a time-step lever changes dt. dt is the run's final
+# one (the compactor may lower it once after the fill): approximate.
+base_steps = (base_pv["fill_time_s"] + base[-1]["time_s"]) / base_pv["dt_s"]
 if prov("base", "gnp_6.0")["model_version"] != model:
     raise SystemExit("base: gnp_0.0 and gnp_6.0 were run under different model versions; rerun base")
 table, stale = [], []
 for p in PRESETS:
-    if prov(p, "gnp_0.0")["model_version"] != model:
-        stale.append(f"{p} (model version {prov(p, 'gnp_0.0')['model_version']})")
+    pv = prov(p, "gnp_0.0")
+    if pv["model_version"] != model:
+        stale.append(f"{p} (model version {pv['model_version']})")
         continue
     r = rows(p, "gnp_0.0")
     s = summary(p, "gnp_0.0")
-    pv = prov(p, "gnp_0.0")
     table.append({
         "preset": p,
         "binder": "gnp_0.0",
@@ -64,14 +70,8 @@ for p in PRESETS:
         "mean_overlap_fraction": mean([x["mean_overlap_fraction"] for x in r]),
         "mean_lubrication_to_contact_force": mean([x["lubrication_to_contact_force"] for x in r]),
         "dt_s": pv["dt_s"],
-        # Steps: the fill's simulated time plus the compaction's (the curve's clock starts
-        # again after the fill), over dt. A gyration speed-up shortens the compaction (and,
-        # with eta_fl / speed-up, changes the fill), a time-step lever changes dt. dt is the
-        # run's final one (the compactor may lower it once after the fill): approximate.
         "final_time_s": r[-1]["time_s"],
-        "steps_vs_base": ((pv["fill_time_s"] + r[-1]["time_s"]) / pv["dt_s"])
-        / ((prov("base", "gnp_0.0")["fill_time_s"] + base[-1]["time_s"])
-           / prov("base", "gnp_0.0")["dt_s"]),
+        "steps_vs_base": (pv["fill_time_s"] + r[-1]["time_s"]) / pv["dt_s"] / base_steps,
         "wall_s": r[-1]["wall_s"],
         "forced": pv["regime"]["forced"],
         "model_version": pv["model_version"],
