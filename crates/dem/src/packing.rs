@@ -347,22 +347,18 @@ mod tests {
             max_m: 1.5e-3,
         };
         let b = (Vec3::zeros(), Vec3::new(0.01, 0.01, 0.006));
-        // 200 x 10^6 spheres (the fuzzer's case): refused at once, naming the count.
+        // 200 x 10^6 spheres (the fuzzer's case) and 2 x 10^6 (more than the box holds):
+        // refused at once, naming the count.
         let t = std::time::Instant::now();
-        let e = random_packing(200_000_000, &dist, b, &domain, 1, 10_000_000, "packing[1]")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("`packing[1].count`") && e.contains("must be <="),
-            "{e}"
-        );
-        let e = random_packing(2_000_000, &dist, b, &domain, 1, 10_000_000, "packing[1]")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("`packing[1].count`") && e.contains("more than the box"),
-            "{e}"
-        );
+        for (count, why) in [
+            (200_000_000, "must be <="),
+            (2_000_000, "more than the box"),
+        ] {
+            let e = random_packing(count, &dist, b, &domain, 1, 10_000_000, "packing[1]")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("`packing[1].count`") && e.contains(why), "{e}");
+        }
         assert!(t.elapsed().as_secs_f64() < 30.0, "took {:?}", t.elapsed());
         // 1.0 mm spheres: the box (0.01 + 0.0015)^2 x 0.006 m^3 holds 1,515.5 by volume; one
         // more is refused, the bound itself is not (placement fails later, by attempts).

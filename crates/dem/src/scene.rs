@@ -10,7 +10,7 @@ use crate::material::{DampingModel, Material};
 use crate::packing::{random_packing_in, SizeDistribution};
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
-use crate::timestep::{collision_overlap, limits, lubrication_step, TimeStepLimits};
+use crate::timestep::{limits, lubrication_step, TimeStepLimits};
 use crate::walls::{Shape, Wall};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
@@ -802,9 +802,7 @@ impl Scene {
         }
         // Refused up front rather than stopped by the overlap guard mid-run: the collision
         // the time step is sized for would already pass the guard's bound.
-        if let Some((ov, d)) =
-            collision_overlap(&sim.particles, &sim.materials, &sim.pair_table, v_impact)
-        {
+        if let Some((ov, d)) = lim.collision_overlap {
             if ov > c.max_overlap_fraction {
                 return Err(DemError::CollisionOverlap {
                     diameter_m: d,

@@ -23,6 +23,13 @@ pub struct TimeStepLimits {
     /// Explicit lubrication limit ([`lubrication_step`]); infinite when dry.
     pub lubrication_s: f64,
     pub impact_speed_m_s: f64,
+    /// The deepest overlap, over the diameter, of the collision the Hertz limit is
+    /// evaluated at (two of the smallest spheres of one material, head-on at the impact
+    /// speed), and that diameter; `None` without spheres. Under Hertz's law delta_max / d
+    /// does not depend on the size (delta_max scales as r v^{4/5} E*^{-2/5}); a sphere
+    /// meeting a plane wall at v would go 2^{1/5} (15%) deeper. Not written out.
+    #[serde(skip)]
+    pub collision_overlap: Option<(f64, f64)>,
 }
 
 /// 2/omega is the limit of one undamped contact. Two things lower it in a packing: the
@@ -81,29 +88,6 @@ fn smallest_radius(p: &Particles, k: usize) -> Option<f64> {
     r.is_finite().then_some(r)
 }
 
-/// The deepest overlap, over the diameter, of the collision the Hertz limit is evaluated
-/// at (two of the smallest spheres of one material, head-on at `v`), and that diameter.
-/// Under Hertz's law delta_max / d does not depend on the size (delta_max scales as
-/// r v^{4/5} E*^{-2/5}); a sphere meeting a plane wall at v would go 2^{1/5} (15%) deeper.
-pub fn collision_overlap(
-    p: &Particles,
-    materials: &[Material],
-    table: &[PairConstants],
-    v: f64,
-) -> Option<(f64, f64)> {
-    let nm = materials.len();
-    let mut worst: Option<(f64, f64)> = None;
-    for (k, m) in materials.iter().enumerate() {
-        if let Some(r) = smallest_radius(p, k) {
-            let fraction = hertz_peak_overlap(r, m, &table[k * nm + k], v) / (2.0 * r);
-            if worst.is_none_or(|(f, _)| fraction > f) {
-                worst = Some((fraction, 2.0 * r));
-            }
-        }
-    }
-    worst
-}
-
 /// Limits for the smallest sphere of each material in the scene, at impact speed `v`.
 pub fn limits(
     p: &Particles,
@@ -114,10 +98,16 @@ pub fn limits(
     let nm = materials.len();
     let mut rayleigh_s = f64::INFINITY;
     let mut hertz_s = f64::INFINITY;
+    let mut collision_overlap: Option<(f64, f64)> = None;
     for (k, m) in materials.iter().enumerate() {
         if let Some(r) = smallest_radius(p, k) {
+            let pc = &table[k * nm + k];
             rayleigh_s = rayleigh_s.min(rayleigh_step(r, m));
-            hertz_s = hertz_s.min(hertz_step(r, m, &table[k * nm + k], v));
+            hertz_s = hertz_s.min(hertz_step(r, m, pc, v));
+            let fraction = hertz_peak_overlap(r, m, pc, v) / (2.0 * r);
+            if collision_overlap.is_none_or(|(f, _)| fraction > f) {
+                collision_overlap = Some((fraction, 2.0 * r));
+            }
         }
     }
     TimeStepLimits {
@@ -125,6 +115,7 @@ pub fn limits(
         hertz_s,
         lubrication_s: f64::INFINITY,
         impact_speed_m_s: v,
+        collision_overlap,
     }
 }
 

@@ -175,10 +175,10 @@ fn scene_text(c: &Cell, time: &str) -> String {
         "[contact]\nmax_overlap_fraction = {}\n[[material]]\nname = \"granite\"\nyoungs_modulus_pa = {:e}\n",
         c.max_overlap_fraction, c.youngs_modulus_pa
     );
+    let speed = c.case.speed_m_s();
     match c.case {
         Case::TwoParticles | Case::FastPair => {
             // Head-on, 0.2 mm apart (inside the lubrication range), closing at 2 x speed.
-            let speed = c.case.speed_m_s();
             let (r1, r2) = (0.5e-3, 0.5e-3 * c.size_ratio);
             let gap = 0.2e-3;
             format!(
@@ -191,7 +191,6 @@ fn scene_text(c: &Cell, time: &str) -> String {
             )
         }
         Case::ShearedBox => {
-            let speed = c.case.speed_m_s();
             // Free spheres of mean diameter 1.25 mm whatever the ratio, at a solid fraction
             // of ~0.3 (about what random placement reaches) in a 10 x 10 x 9 mm box between
             // rough walls of glued 1.25 mm spheres; the top wall slides at 0.5 m/s under
