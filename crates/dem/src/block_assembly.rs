@@ -4,10 +4,19 @@
 //! cut into contiguous blocks, one per thread. Block b owns its particles' forces and
 //! torques and the list rows of its particles, hence those pairs' histories. A pair whose
 //! partner lies in another block is a *cross* pair: the owner of its row evaluates it
-//! (advancing the history) and adds the force to its own particle only; the partner's block
-//! evaluates it a second time, read-only, from the history as it stood at the start of the
-//! step (the first phase, before any block advances a history), and adds the reaction to
-//! the partner. The evaluation is deterministic, so both blocks see the same numbers.
+//! (advancing the history) and adds the force to its own particle only. It is evaluated a
+//! second time, read-only, from the history as it stood at the start of the step (the first
+//! phase, before any block advances a history), and the partner's block adds that reaction
+//! to the partner in the second phase. The evaluation is deterministic, so both see the same
+//! numbers.
+//!
+//! Threads: block b runs on pool thread b in both phases, and so do the integrator's passes
+//! over its particles (`pinned`, `verlet`), so a block's data stays in one core's cache. The
+//! first phase is shared out evenly instead: the half list keeps j > i, so nearly every
+//! cross pair's partner lies in a later block, and phase 1 by block would all fall on the
+//! last thread. Measured on the 20,000-sphere bench bed, 2 threads (medians of 8 interleaved
+//! rounds, `results/bench/`): 1.60x -> 1.71x the 1-thread throughput; 1.70x -> 1.76x at
+//! 180,000. The cross pairs there are 6.4 % (20,000) and 1.5 % (180,000) of the list.
 //!
 //! Bit-identity: on one thread each particle's force sums its pairs in increasing list
 //! index q. A particle of block b receives, in that order, the cross pairs from earlier
@@ -22,9 +31,9 @@ use crate::neighbour::PairList;
 use crate::pair_kernel::{
     evaluate_rows, evaluate_walk, KernelLanes, PairCtx, ReadHistories, WalkPair,
 };
+use crate::pinned::on_pinned_threads;
 use crate::simulation::split_at_bounds;
 use crate::Vec3;
-use rayon::prelude::*;
 
 /// A partition of the particles into blocks and the cross pairs each block re-evaluates.
 #[derive(Debug, Clone, Default)]
@@ -35,7 +44,8 @@ pub(crate) struct Blocks {
     pair_bounds: Vec<usize>,
     /// Per block, the cross pairs (i, q) whose partner lies in the block, increasing q.
     cross: Vec<Vec<(u32, u32)>>,
-    /// Per block, the reactions of its cross pairs this step (reused between steps).
+    /// Thread t's share of block b's cross-pair reactions this step, at t * blocks + b
+    /// (reused between steps).
     stash: Vec<Vec<Reaction>>,
 }
 
@@ -77,12 +87,17 @@ impl Blocks {
             bounds,
             pair_bounds,
             cross,
-            stash: vec![Vec::new(); nblocks],
+            stash: vec![Vec::new(); nblocks * nblocks],
         }
     }
 
     pub fn count(&self) -> usize {
         self.cross.len()
+    }
+
+    /// Block b holds particles `bounds()[b]..bounds()[b + 1]`.
+    pub fn bounds(&self) -> &[usize] {
+        &self.bounds
     }
 
     /// Add every listed pair's force and torque (`force`, `torque` hold the rest already)
@@ -100,15 +115,20 @@ impl Blocks {
         torque: &mut [Vec3],
     ) {
         // Phase 1: the cross pairs, read-only, from the histories at the start of the step.
+        // The half list keeps j > i, so nearly every cross pair has its partner in a later
+        // block: shared out by block, this phase would all fall on the last threads. Thread
+        // t takes the t-th share of every block's cross pairs instead.
+        let nb = self.cross.len();
         {
             let read = &*hist;
-            self.stash
-                .par_iter_mut()
-                .zip(&self.cross)
-                .zip(&mut *lanes)
-                .for_each(|((stash, cross), lanes)| {
+            let cross = &self.cross;
+            let pieces: Vec<_> = self.stash.chunks_mut(nb).zip(&mut *lanes).collect();
+            on_pinned_threads(pieces, |t, (stash, lanes)| {
+                for (b, stash) in stash.iter_mut().enumerate() {
                     stash.clear();
-                    let walk = cross.iter().map(|&(i, q)| WalkPair {
+                    let list = &cross[b];
+                    let share = &list[list.len() * t / nb..list.len() * (t + 1) / nb];
+                    let walk = share.iter().map(|&(i, q)| WalkPair {
                         i: i as usize,
                         q: q as usize,
                         j: pl.partner[q as usize] as usize,
@@ -123,50 +143,52 @@ impl Blocks {
                             torque_j: load.torque_j,
                         })
                     });
-                });
+                }
+            });
         }
         // Phase 2: each block's rows, writing their histories, then the reactions in order.
         let (bounds, pair_bounds) = (&self.bounds, &self.pair_bounds);
-        split_at_bounds(force, bounds)
-            .into_par_iter()
+        let pieces: Vec<_> = split_at_bounds(force, bounds)
+            .into_iter()
             .zip(split_at_bounds(torque, bounds))
             .zip(split_at_bounds(hist, pair_bounds))
             .zip(split_at_bounds(maybe_hist, pair_bounds))
-            .zip(&self.stash)
             .zip(lanes)
-            .enumerate()
-            .for_each(|(b, (((((fb, tb), hb), mb), stash), lanes))| {
-                let (lo, hi) = (bounds[b], bounds[b + 1]);
-                // What a pair adds to its partner j, a particle of this block.
-                let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, tj: Vec3| {
-                    fb[j - lo] -= f;
-                    tb[j - lo] += tj;
-                };
-                let first_own = pair_bounds[b] as u32;
-                let split = stash.partition_point(|r| r.q < first_own);
-                for r in &stash[..split] {
-                    react(fb, tb, r.j as usize, r.force, r.torque_j);
-                }
-                evaluate_rows::<LUB, _>(
-                    ctx,
-                    pl,
-                    owner,
-                    lanes,
-                    lo..hi,
-                    hb,
-                    mb,
-                    pair_bounds[b],
-                    |_, i, j, load| {
-                        fb[i - lo] += load.force;
-                        tb[i - lo] += load.torque_i;
-                        if (lo..hi).contains(&j) {
-                            react(fb, tb, j, load.force, load.torque_j);
-                        }
-                    },
-                );
-                for r in &stash[split..] {
-                    react(fb, tb, r.j as usize, r.force, r.torque_j);
-                }
-            });
+            .collect();
+        let stash = &self.stash;
+        on_pinned_threads(pieces, |b, ((((fb, tb), hb), mb), lanes)| {
+            let (lo, hi) = (bounds[b], bounds[b + 1]);
+            // What a pair adds to its partner j, a particle of this block.
+            let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, tj: Vec3| {
+                fb[j - lo] -= f;
+                tb[j - lo] += tj;
+            };
+            let first_own = pair_bounds[b] as u32;
+            // Block b's reactions in increasing q: thread 0's share, thread 1's, ...
+            let shares = || (0..nb).map(|t| &stash[t * nb + b]);
+            for r in shares().flat_map(|s| &s[..s.partition_point(|r| r.q < first_own)]) {
+                react(fb, tb, r.j as usize, r.force, r.torque_j);
+            }
+            evaluate_rows::<LUB, _>(
+                ctx,
+                pl,
+                owner,
+                lanes,
+                lo..hi,
+                hb,
+                mb,
+                pair_bounds[b],
+                |_, i, j, load| {
+                    fb[i - lo] += load.force;
+                    tb[i - lo] += load.torque_i;
+                    if (lo..hi).contains(&j) {
+                        react(fb, tb, j, load.force, load.torque_j);
+                    }
+                },
+            );
+            for r in shares().flat_map(|s| &s[s.partition_point(|r| r.q < first_own)..]) {
+                react(fb, tb, r.j as usize, r.force, r.torque_j);
+            }
+        });
     }
 }

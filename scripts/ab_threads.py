@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Two dem binaries side by side: 1- and 2-thread throughput on the bench bed, interleaved.
+
+The machines here are shared and noisy, so the rounds alternate the binaries and the thread
+counts, and the summary reports medians and per-round ratios. Every run's state checksum
+is recorded: two binaries that claim the same physics must print the same ones.
+
+    python3 scripts/ab_threads.py --base /tmp/dem_base --new target/release/dem \
+        --rounds 8 --out results/bench/host-2026-12-18/threads_ab
+writes `runs.csv`, `summary.md` and `provenance.json` in --out.
+"""
+import argparse
+import csv
+import datetime
+import hashlib
+import json
+import os
+import statistics
+import subprocess
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "bench"))
+# (label, tiles, steps): about 3.5 s each on one thread here.
+SCENES = [("20000", 1, 800), ("180000", 3, 90)]
+
+
+def sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def run(binary, threads, tiles, steps):
+    cmd = [binary, "--threads", str(threads), "bench", "--from",
+           os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps), "--warmup", "50",
+           "--replicate", f"{tiles},{tiles}"]
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+
+def write_atomic(path, text):
+    with open(path + ".part", "w") as f:
+        f.write(text)
+    os.replace(path + ".part", path)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--base", required=True, help="the dem binary before the change")
+    ap.add_argument("--new", required=True, help="the dem binary after the change")
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args()
+    if a.rounds < 1:
+        raise SystemExit("error: --rounds must be >= 1")
+    os.makedirs(a.out, exist_ok=True)
+    rows = []
+    for r in range(1, a.rounds + 1):
+        for label, binary in [("base", a.base), ("new", a.new)]:
+            for threads in (1, 2):
+                for particles, tiles, steps in SCENES:
+                    d = run(binary, threads, tiles, steps)
+                    rows.append({"round": r, "binary": label, "particles": particles,
+                                 "threads": threads, "steps": steps, "wall_s": d["wall_s"],
+                                 "state_checksum": d["state_checksum"]})
+                    print(f"round {r} {label} N={particles} threads={threads} "
+                          f"{d['wall_s']:.3f} s", flush=True)
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
+    write_atomic(os.path.join(a.out, "runs.csv"), "\n".join(lines) + "\n")
+
+    def walls(label, particles, threads):
+        return [x["wall_s"] for x in rows if (x["binary"], x["particles"], x["threads"])
+                == (label, particles, threads)]
+
+    md = ["| binary | particles | median 1 thread (s) | median 2 threads (s) | "
+          "2-thread speed-up (medians) | per round |", "|---|---|---|---|---|---|"]
+    for label in ("base", "new"):
+        for particles, _, _ in SCENES:
+            one, two = walls(label, particles, 1), walls(label, particles, 2)
+            per = ", ".join(f"{x / y:.2f}" for x, y in zip(one, two))
+            md.append(f"| {label} | {particles} | {statistics.median(one):.3f} | "
+                      f"{statistics.median(two):.3f} | "
+                      f"**{statistics.median(one) / statistics.median(two):.2f}x** | {per} |")
+    sums = {(x["particles"], x["binary"]): set() for x in rows}
+    for x in rows:
+        sums[(x["particles"], x["binary"])].add(x["state_checksum"])
+    same = all(sums[(p, "base")] == sums[(p, "new")] and len(sums[(p, "new")]) == 1
+               for p, _, _ in SCENES)
+    md.append("")
+    md.append(f"State checksums: {'one per scene, equal for both binaries and thread counts' if same else 'DIFFER'}.")
+    write_atomic(os.path.join(a.out, "summary.md"), "\n".join(md) + "\n")
+    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
+                         capture_output=True, text=True).stdout.strip()
+    prov = {"script": "scripts/ab_threads.py", "code_version": git,
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+            "base_sha256": sha256(a.base), "new_sha256": sha256(a.new), "rounds": a.rounds,
+            "scenes": SCENES, "bed_sha256": sha256(os.path.join(BENCH_DIR, "packed_20000.txt")),
+            "cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                         if l.startswith("model name")), "unknown")}
+    write_atomic(os.path.join(a.out, "provenance.json"), json.dumps(prov, indent=2) + "\n")
+    print("\n".join(md))
+    if not same:
+        raise SystemExit("error: the two binaries' state checksums differ")
+
+
+if __name__ == "__main__":
+    main()
