@@ -10,13 +10,15 @@ is recorded: two binaries that claim the same physics must print the same ones.
 writes `runs.csv`, `summary.md` and `provenance.json` in --out.
 """
 import argparse
-import csv
 import datetime
-import hashlib
 import json
 import os
 import statistics
 import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench import sha256, write_atomic  # noqa: E402  (one hashing and atomic write)
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "bench"))
@@ -24,25 +26,11 @@ BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "benc
 SCENES = [("20000", 1, 800), ("180000", 3, 90)]
 
 
-def sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def run(binary, threads, tiles, steps):
     cmd = [binary, "--threads", str(threads), "bench", "--from",
            os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps), "--warmup", "50",
            "--replicate", f"{tiles},{tiles}"]
     return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-
-
-def write_atomic(path, text):
-    with open(path + ".part", "w") as f:
-        f.write(text)
-    os.replace(path + ".part", path)
 
 
 def main():
