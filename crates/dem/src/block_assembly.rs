@@ -14,9 +14,10 @@
 //! over its particles (`pinned`, `verlet`), so a block's data stays in one core's cache. The
 //! first phase is shared out evenly instead: the half list keeps j > i, so nearly every
 //! cross pair's partner lies in a later block, and phase 1 by block would all fall on the
-//! last thread. Measured on the 20,000-sphere bench bed, 2 threads (medians of 8 interleaved
-//! rounds, `results/bench/`): 1.60x -> 1.71x the 1-thread throughput; 1.70x -> 1.76x at
-//! 180,000. The cross pairs there are 6.4 % (20,000) and 1.5 % (180,000) of the list.
+//! last thread. Measured on the bench bed, 2 threads against 1, old binary against new
+//! (`results/bench/host-2026-12-18/threads_ab`, medians of 8 interleaved rounds): 1.48x ->
+//! 1.63x at 20,000 spheres, 1.67x -> 1.72x at 180,000. The cross pairs there are 6.4 % and
+//! 1.5 % of the list.
 //!
 //! Bit-identity: on one thread each particle's force sums its pairs in increasing list
 //! index q. A particle of block b receives, in that order, the cross pairs from earlier
