@@ -7,7 +7,8 @@ is recorded: two binaries that claim the same physics must print the same ones.
 
     python3 scripts/ab_threads.py --base /tmp/dem_base --new target/release/dem \
         --rounds 8 --out results/bench/host-2026-12-18/threads_ab
-writes `runs.csv`, `summary.md` and `provenance.json` in --out.
+writes `runs.csv`, `summary.md` and `provenance.json` in --out, and `contention.csv`: the
+new binary on 1 thread alone against two copies run at once (--contention-rounds).
 """
 import argparse
 import datetime
@@ -33,15 +34,49 @@ def run(binary, threads, tiles, steps):
     return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
 
 
+def contention(binary, rounds, out):
+    """Each scene on 1 thread alone, then two copies at once: how much two cores slow each
+    other down through what they share (L3, memory), which caps any 2-thread speed-up at
+    2 / (that slowdown) before our code's own losses."""
+    rows = []
+    for r in range(1, rounds + 1):
+        for particles, tiles, steps in SCENES:
+            alone = run(binary, 1, tiles, steps)["wall_s"]
+            cmd = [binary, "--threads", "1", "bench", "--from",
+                   os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps),
+                   "--warmup", "50", "--replicate", f"{tiles},{tiles}"]
+            procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+            together = [json.loads(p.communicate()[0])["wall_s"] for p in procs]
+            rows.append({"round": r, "particles": particles, "alone_s": alone,
+                         "together_a_s": together[0], "together_b_s": together[1]})
+            print(f"contention round {r} N={particles}: alone {alone:.3f} s, together "
+                  f"{together[0]:.3f} s and {together[1]:.3f} s", flush=True)
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
+    write_atomic(os.path.join(out, "contention.csv"), "\n".join(lines) + "\n")
+    md = ["| particles | median slowdown of a 1-thread run beside another | cap on 2 threads |",
+          "|---|---|---|"]
+    for particles, _, _ in SCENES:
+        slow = statistics.median(
+            (x["together_a_s"] + x["together_b_s"]) / 2 / x["alone_s"]
+            for x in rows if x["particles"] == particles)
+        md.append(f"| {particles} | {slow:.3f}x | {2 / slow:.2f}x |")
+    return md
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--base", required=True, help="the dem binary before the change")
     ap.add_argument("--new", required=True, help="the dem binary after the change")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--contention-rounds", type=int, default=3,
+                    help="rounds of the new binary alone against two copies at once (0: none)")
     a = ap.parse_args()
     if a.rounds < 1:
         raise SystemExit("error: --rounds must be >= 1")
+    if a.contention_rounds < 0:
+        raise SystemExit("error: --contention-rounds must be >= 0")
     os.makedirs(a.out, exist_ok=True)
     rows = []
     for r in range(1, a.rounds + 1):
@@ -78,12 +113,15 @@ def main():
                for p, _, _ in SCENES)
     md.append("")
     md.append(f"State checksums: {'one per scene, equal for both binaries and thread counts' if same else 'DIFFER'}.")
+    if a.contention_rounds > 0:
+        md += [""] + contention(a.new, a.contention_rounds, a.out)
     write_atomic(os.path.join(a.out, "summary.md"), "\n".join(md) + "\n")
     git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
                          capture_output=True, text=True).stdout.strip()
     prov = {"script": "scripts/ab_threads.py", "code_version": git,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
             "base_sha256": sha256(a.base), "new_sha256": sha256(a.new), "rounds": a.rounds,
+            "contention_rounds": a.contention_rounds,
             "scenes": SCENES, "bed_sha256": sha256(os.path.join(BENCH_DIR, "packed_20000.txt")),
             "cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
                          if l.startswith("model name")), "unknown")}
