@@ -14,9 +14,9 @@
 //! over its particles (`pinned`, `verlet`), so a block's data stays in one core's cache. The
 //! first phase is shared out evenly instead: the half list keeps j > i, so nearly every
 //! cross pair's partner lies in a later block, and phase 1 by block would all fall on the
-//! last thread. Measured on the bench bed, 2 threads against 1, old binary against new
-//! (`results/bench/host-2026-12-18/threads_ab`, medians of 8 interleaved rounds): 1.48x ->
-//! 1.63x at 20,000 spheres, 1.67x -> 1.72x at 180,000. The cross pairs there are 6.4 % and
+//! last thread. The gain, old binary against new side by side, is in the README
+//! (Performance; `results/bench/host-2026-12-18/threads_ab`): +0.11 to +0.15 on the 2-thread
+//! speed-up at 20,000 spheres, about +0.05 at 180,000, where the cross pairs are 6.4 % and
 //! 1.5 % of the list.
 //!
 //! Bit-identity: on one thread each particle's force sums its pairs in increasing list
