@@ -10,14 +10,15 @@
 //! to the partner in the second phase. The evaluation is deterministic, so both see the same
 //! numbers.
 //!
-//! Threads: block b runs on pool thread b in both phases, and so do the integrator's passes
-//! over its particles (`pinned`, `verlet`), so a block's data stays in one core's cache. The
-//! first phase is shared out evenly instead: the half list keeps j > i, so nearly every
-//! cross pair's partner lies in a later block, and phase 1 by block would all fall on the
-//! last thread. The gain, old binary against new side by side, is in the README
-//! (Performance; `results/bench/host-2026-12-18/threads_ab`): +0.11 to +0.15 on the 2-thread
-//! speed-up at 20,000 spheres, about +0.05 at 180,000, where the cross pairs are 6.4 % and
-//! 1.5 % of the list.
+//! The first phase is shared out evenly over the threads, not by block: the half list keeps
+//! j > i, so nearly every cross pair's partner lies in a later block, and phase 1 by block
+//! fell on the last thread while the others waited. Measured, old binary against new side
+//! by side: README, Performance (`results/bench/host-2026-12-18/threads_ab`). Pinning each
+//! block and its spheres' integration passes to one pool thread (rayon's `broadcast`, so a
+//! block's data would stay in one core's cache) was tried as well and measured no better:
+//! pinned against not, 1.48x against 1.71x at 20,000 spheres and 1.75x against 1.72x at
+//! 180,000 (`results/bench/host-2026-12-18/pinning_ab`); a pinned piece cannot be stolen when
+//! the VM takes a core away, which its low rounds suggest.
 //!
 //! Bit-identity: on one thread each particle's force sums its pairs in increasing list
 //! index q. A particle of block b receives, in that order, the cross pairs from earlier
@@ -32,9 +33,9 @@ use crate::neighbour::PairList;
 use crate::pair_kernel::{
     evaluate_rows, evaluate_walk, KernelLanes, PairCtx, ReadHistories, WalkPair,
 };
-use crate::pinned::on_pinned_threads;
 use crate::simulation::split_at_bounds;
 use crate::Vec3;
+use rayon::prelude::*;
 
 /// A partition of the particles into blocks and the cross pairs each block re-evaluates.
 #[derive(Debug, Clone, Default)]
@@ -96,11 +97,6 @@ impl Blocks {
         self.cross.len()
     }
 
-    /// Block b holds particles `bounds()[b]..bounds()[b + 1]`.
-    pub fn bounds(&self) -> &[usize] {
-        &self.bounds
-    }
-
     /// Add every listed pair's force and torque (`force`, `torque` hold the rest already)
     /// and advance the histories, as [`evaluate_rows`] over all rows on one thread would.
     #[allow(clippy::too_many_arguments)]
@@ -123,73 +119,82 @@ impl Blocks {
         {
             let read = &*hist;
             let cross = &self.cross;
-            let pieces: Vec<_> = self.stash.chunks_mut(nb).zip(&mut *lanes).collect();
-            on_pinned_threads(pieces, |t, (stash, lanes)| {
-                for (b, stash) in stash.iter_mut().enumerate() {
-                    stash.clear();
-                    let list = &cross[b];
-                    let share = &list[list.len() * t / nb..list.len() * (t + 1) / nb];
-                    let walk = share.iter().map(|&(i, q)| WalkPair {
-                        i: i as usize,
-                        q: q as usize,
-                        j: pl.partner[q as usize] as usize,
-                        shift: pl.shift[q as usize],
-                    });
-                    let mut h = ReadHistories(read);
-                    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut h, lanes, |q, _, j, load| {
-                        stash.push(Reaction {
-                            q: q as u32,
-                            j: j as u32,
-                            force: load.force,
-                            torque_j: load.torque_j,
-                        })
-                    });
-                }
-            });
+            self.stash
+                .par_chunks_mut(nb)
+                .zip(&mut *lanes)
+                .enumerate()
+                .for_each(|(t, (stash, lanes))| {
+                    for (b, stash) in stash.iter_mut().enumerate() {
+                        stash.clear();
+                        let list = &cross[b];
+                        let share = &list[list.len() * t / nb..list.len() * (t + 1) / nb];
+                        let walk = share.iter().map(|&(i, q)| WalkPair {
+                            i: i as usize,
+                            q: q as usize,
+                            j: pl.partner[q as usize] as usize,
+                            shift: pl.shift[q as usize],
+                        });
+                        let mut h = ReadHistories(read);
+                        evaluate_walk::<LUB, _, _>(
+                            ctx,
+                            pl,
+                            walk,
+                            &mut h,
+                            lanes,
+                            |q, _, j, load| {
+                                stash.push(Reaction {
+                                    q: q as u32,
+                                    j: j as u32,
+                                    force: load.force,
+                                    torque_j: load.torque_j,
+                                })
+                            },
+                        );
+                    }
+                });
         }
         // Phase 2: each block's rows, writing their histories, then the reactions in order.
-        let (bounds, pair_bounds) = (&self.bounds, &self.pair_bounds);
-        let pieces: Vec<_> = split_at_bounds(force, bounds)
-            .into_iter()
+        let (bounds, pair_bounds, stash) = (&self.bounds, &self.pair_bounds, &self.stash);
+        split_at_bounds(force, bounds)
+            .into_par_iter()
             .zip(split_at_bounds(torque, bounds))
             .zip(split_at_bounds(hist, pair_bounds))
             .zip(split_at_bounds(maybe_hist, pair_bounds))
             .zip(lanes)
-            .collect();
-        let stash = &self.stash;
-        on_pinned_threads(pieces, |b, ((((fb, tb), hb), mb), lanes)| {
-            let (lo, hi) = (bounds[b], bounds[b + 1]);
-            // What a pair adds to its partner j, a particle of this block.
-            let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, tj: Vec3| {
-                fb[j - lo] -= f;
-                tb[j - lo] += tj;
-            };
-            let first_own = pair_bounds[b] as u32;
-            // Block b's reactions in increasing q: thread 0's share, thread 1's, ...
-            let shares = || (0..nb).map(|t| &stash[t * nb + b]);
-            for r in shares().flat_map(|s| &s[..s.partition_point(|r| r.q < first_own)]) {
-                react(fb, tb, r.j as usize, r.force, r.torque_j);
-            }
-            evaluate_rows::<LUB, _>(
-                ctx,
-                pl,
-                owner,
-                lanes,
-                lo..hi,
-                hb,
-                mb,
-                pair_bounds[b],
-                |_, i, j, load| {
-                    fb[i - lo] += load.force;
-                    tb[i - lo] += load.torque_i;
-                    if (lo..hi).contains(&j) {
-                        react(fb, tb, j, load.force, load.torque_j);
-                    }
-                },
-            );
-            for r in shares().flat_map(|s| &s[s.partition_point(|r| r.q < first_own)..]) {
-                react(fb, tb, r.j as usize, r.force, r.torque_j);
-            }
-        });
+            .enumerate()
+            .for_each(|(b, ((((fb, tb), hb), mb), lanes))| {
+                let (lo, hi) = (bounds[b], bounds[b + 1]);
+                // What a pair adds to its partner j, a particle of this block.
+                let react = |fb: &mut [Vec3], tb: &mut [Vec3], j: usize, f: Vec3, tj: Vec3| {
+                    fb[j - lo] -= f;
+                    tb[j - lo] += tj;
+                };
+                let first_own = pair_bounds[b] as u32;
+                // Block b's reactions in increasing q: thread 0's share, thread 1's, ...
+                let shares = || (0..nb).map(|t| &stash[t * nb + b]);
+                for r in shares().flat_map(|s| &s[..s.partition_point(|r| r.q < first_own)]) {
+                    react(fb, tb, r.j as usize, r.force, r.torque_j);
+                }
+                evaluate_rows::<LUB, _>(
+                    ctx,
+                    pl,
+                    owner,
+                    lanes,
+                    lo..hi,
+                    hb,
+                    mb,
+                    pair_bounds[b],
+                    |_, i, j, load| {
+                        fb[i - lo] += load.force;
+                        tb[i - lo] += load.torque_i;
+                        if (lo..hi).contains(&j) {
+                            react(fb, tb, j, load.force, load.torque_j);
+                        }
+                    },
+                );
+                for r in shares().flat_map(|s| &s[s.partition_point(|r| r.q < first_own)..]) {
+                    react(fb, tb, r.j as usize, r.force, r.torque_j);
+                }
+            });
     }
 }

@@ -8,8 +8,7 @@
 //! - [`neighbour`]: multi-level cell grid + Verlet half list with per-pair history.
 //! - [`walls`]: planes, discs, cylinders with prescribed or loaded motion.
 //! - [`bodies`]: rigid groups of glued spheres and the motion of driven bodies.
-//! - [`simulation`]: the velocity-Verlet step and deterministic force assembly; its
-//!   per-sphere passes are in `verlet`, cut into pieces pinned to threads (`pinned`).
+//! - [`simulation`]: the velocity-Verlet integrator and deterministic force assembly.
 //! - [`timestep`]: Rayleigh and Hertz stability limits.
 //! - [`scene`]: the TOML scene schema and its validation.
 //! - [`output`], [`checkpoint`]: CSV/VTK writers, atomic files, restartable state.
@@ -30,14 +29,12 @@ pub mod overlap_guard;
 pub mod packing;
 pub mod pair_kernel;
 pub mod particles;
-mod pinned;
 pub mod runner;
 pub mod scene;
 pub mod simulation;
 pub mod slurm;
 pub mod stress;
 pub mod timestep;
-mod verlet;
 pub mod walls;
 
 /// All vectors are SI, double precision.

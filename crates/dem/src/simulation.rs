@@ -16,7 +16,6 @@ use crate::material::{DampingModel, Material, PairConstants};
 use crate::neighbour::{NeighbourSearch, PairList, CHUNK};
 use crate::pair_kernel::{clear, evaluate_rows, KernelLanes, PairCtx, PairParts};
 use crate::particles::{Particles, FREE};
-use crate::verlet::PassPlan;
 use crate::walls::{Placed, Wall};
 use crate::Vec3;
 use rayon::prelude::*;
@@ -274,16 +273,39 @@ impl Simulation {
             self.neighbours.ref_pos.clone_from(&self.particles.pos);
         }
         let g = self.gravity;
-        let plan = self.pass_plan();
-        let mut moved_too_far = crate::verlet::kick_drift_reset(
-            &mut self.particles,
-            &self.neighbours.ref_pos,
-            &plan,
-            h,
-            dt,
-            lim2,
-            |grp, m| reset_force(grp, m, g),
-        ) || stale;
+        let mut moved_too_far = {
+            let p = &mut self.particles;
+            p.vel
+                .par_chunks_mut(CHUNK)
+                .zip(p.omega.par_chunks_mut(CHUNK))
+                .zip(p.pos.par_chunks_mut(CHUNK))
+                .zip(p.force.par_chunks_mut(CHUNK))
+                .zip(p.torque.par_chunks_mut(CHUNK))
+                .zip(p.inv_mass.par_chunks(CHUNK))
+                .zip(p.inv_inertia.par_chunks(CHUNK))
+                .zip(p.mass.par_chunks(CHUNK))
+                .zip(p.group.par_chunks(CHUNK))
+                .zip(self.neighbours.ref_pos.par_chunks(CHUNK))
+                .map(|(((((((((v, w), x), f), t), im), ii), m), grp), x0)| {
+                    // Every slice cut to one length: one bounds check covers them all.
+                    let len = v.len();
+                    let (w, x, f, t) = (&mut w[..len], &mut x[..len], &mut f[..len], &mut t[..len]);
+                    let (im, ii, m, grp, x0) =
+                        (&im[..len], &ii[..len], &m[..len], &grp[..len], &x0[..len]);
+                    let mut far = false;
+                    for k in 0..len {
+                        if grp[k] == FREE {
+                            v[k] += (h * im[k]) * f[k];
+                            w[k] += (h * ii[k]) * t[k];
+                            x[k] += dt * v[k];
+                            far |= (x[k] - x0[k]).norm_squared() > lim2;
+                        }
+                        (f[k], t[k]) = reset_force(grp[k], m[k], g);
+                    }
+                    far
+                })
+                .reduce(|| false, |a, b| a || b)
+        } || stale;
         for grp in &mut self.groups {
             grp.body.half_kick(dt);
             let d = grp.body.drift(dt);
@@ -311,8 +333,38 @@ impl Simulation {
         }
         self.accumulate_forces(dt);
         let bound2 = self.max_speed_m_s * self.max_speed_m_s;
-        let plan = self.pass_plan();
-        let bad = crate::verlet::kick_check(&mut self.particles, &plan, h, bound2);
+        let bad = {
+            let p = &mut self.particles;
+            p.vel
+                .par_chunks_mut(CHUNK)
+                .zip(p.omega.par_chunks_mut(CHUNK))
+                .zip(p.force.par_chunks(CHUNK))
+                .zip(p.torque.par_chunks(CHUNK))
+                .zip(p.inv_mass.par_chunks(CHUNK))
+                .zip(p.inv_inertia.par_chunks(CHUNK))
+                .zip(p.group.par_chunks(CHUNK))
+                .enumerate()
+                .filter_map(|(c, ((((((v, w), f), t), im), ii), g))| {
+                    let len = v.len();
+                    let (w, f, t) = (&mut w[..len], &f[..len], &t[..len]);
+                    let (im, ii, g) = (&im[..len], &ii[..len], &g[..len]);
+                    let mut first_bad = None;
+                    for k in 0..len {
+                        if g[k] == FREE {
+                            v[k] += (h * im[k]) * f[k];
+                            w[k] += (h * ii[k]) * t[k];
+                            let s2 = v[k].norm_squared();
+                            if first_bad.is_none()
+                                && !(s2 <= bound2 && w[k].norm_squared().is_finite())
+                            {
+                                first_bad = Some(c * CHUNK + k);
+                            }
+                        }
+                    }
+                    first_bad
+                })
+                .min()
+        };
         for grp in &mut self.groups {
             grp.body.half_kick(dt);
             grp.body.account_work(dt);
@@ -351,19 +403,6 @@ impl Simulation {
             self.check_overlaps()?;
         }
         Ok(())
-    }
-
-    /// How this step's per-sphere passes are cut: the force assembly's blocks, pinned to
-    /// their threads, while they match the list (`verlet`); fixed chunks otherwise.
-    fn pass_plan(&self) -> PassPlan {
-        let n = self.particles.len();
-        match &self.scratch.blocks {
-            Some(b) if b.bounds().last() == Some(&n) => PassPlan {
-                bounds: b.bounds().to_vec(),
-                pinned: true,
-            },
-            _ => PassPlan::chunks(n),
-        }
     }
 
     /// All driven bodies: walls first, then rigid groups.
