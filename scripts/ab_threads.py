@@ -19,19 +19,31 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench import sha256, write_atomic  # noqa: E402  (one hashing and atomic write)
+# One command line, hashing, atomic write and provenance with bench.py.
+from bench import (  # noqa: E402
+    BENCH_DIR, code_version, cpu_model, dem_command, sha256, write_atomic)
 
-HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BENCH_DIR = os.environ.get("BENCH_DIR", os.path.join(HERE, "..", "shared", "bench"))
+BED = "packed_20000.txt"
+WARMUP = 50
 # (label, tiles, steps): about 3.5 s each on one thread here.
 SCENES = [("20000", 1, 800), ("180000", 3, 90)]
 
 
+def command(binary, threads, tiles, steps):
+    return dem_command(BED, tiles, threads, steps, WARMUP, dem=binary)
+
+
 def run(binary, threads, tiles, steps):
-    cmd = [binary, "--threads", str(threads), "bench", "--from",
-           os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps), "--warmup", "50",
-           "--replicate", f"{tiles},{tiles}"]
-    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    out = subprocess.run(command(binary, threads, tiles, steps), check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out)
+
+
+def write_rows(path, rows):
+    """A list of dicts as CSV (columns in the first row's key order), atomically."""
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
+    write_atomic(path, "\n".join(lines) + "\n")
 
 
 def contention(binary, rounds, out):
@@ -42,18 +54,14 @@ def contention(binary, rounds, out):
     for r in range(1, rounds + 1):
         for particles, tiles, steps in SCENES:
             alone = run(binary, 1, tiles, steps)["wall_s"]
-            cmd = [binary, "--threads", "1", "bench", "--from",
-                   os.path.join(BENCH_DIR, "packed_20000.txt"), "--steps", str(steps),
-                   "--warmup", "50", "--replicate", f"{tiles},{tiles}"]
+            cmd = command(binary, 1, tiles, steps)
             procs = [subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True) for _ in range(2)]
             together = [json.loads(p.communicate()[0])["wall_s"] for p in procs]
             rows.append({"round": r, "particles": particles, "alone_s": alone,
                          "together_a_s": together[0], "together_b_s": together[1]})
             print(f"contention round {r} N={particles}: alone {alone:.3f} s, together "
                   f"{together[0]:.3f} s and {together[1]:.3f} s", flush=True)
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
-    write_atomic(os.path.join(out, "contention.csv"), "\n".join(lines) + "\n")
+    write_rows(os.path.join(out, "contention.csv"), rows)
     md = ["| particles | median slowdown of a 1-thread run beside another | cap on 2 threads |",
           "|---|---|---|"]
     for particles, _, _ in SCENES:
@@ -89,9 +97,7 @@ def main():
                                  "state_checksum": d["state_checksum"]})
                     print(f"round {r} {label} N={particles} threads={threads} "
                           f"{d['wall_s']:.3f} s", flush=True)
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
-    write_atomic(os.path.join(a.out, "runs.csv"), "\n".join(lines) + "\n")
+    write_rows(os.path.join(a.out, "runs.csv"), rows)
 
     def walls(label, particles, threads):
         return [x["wall_s"] for x in rows if (x["binary"], x["particles"], x["threads"])
@@ -116,15 +122,12 @@ def main():
     if a.contention_rounds > 0:
         md += [""] + contention(a.new, a.contention_rounds, a.out)
     write_atomic(os.path.join(a.out, "summary.md"), "\n".join(md) + "\n")
-    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
-                         capture_output=True, text=True).stdout.strip()
-    prov = {"script": "scripts/ab_threads.py", "code_version": git,
+    prov = {"script": "scripts/ab_threads.py", "code_version": code_version(),
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
             "base_sha256": sha256(a.base), "new_sha256": sha256(a.new), "rounds": a.rounds,
             "contention_rounds": a.contention_rounds,
-            "scenes": SCENES, "bed_sha256": sha256(os.path.join(BENCH_DIR, "packed_20000.txt")),
-            "cpu": next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-                         if l.startswith("model name")), "unknown")}
+            "scenes": SCENES, "bed_sha256": sha256(os.path.join(BENCH_DIR, BED)),
+            "cpu": cpu_model("unknown")}
     write_atomic(os.path.join(a.out, "provenance.json"), json.dumps(prov, indent=2) + "\n")
     print("\n".join(md))
     if not same:

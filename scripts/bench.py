@@ -80,11 +80,29 @@ def write_csv_atomic(name, rows):
     os.replace(path + ".part", path)
 
 
+def dem_command(bed, tiles, threads, steps, warmup=WARMUP, dem=DEM):
+    """`dem bench` on BED (in BENCH_DIR) tiled TILES x TILES: the one command every timing
+    script here runs (scripts/ab_threads.py too)."""
+    return [dem, "--threads", str(threads), "bench", "--from", os.path.join(BENCH_DIR, bed),
+            "--steps", str(steps), "--warmup", str(warmup), "--replicate", f"{tiles},{tiles}"]
+
+
 def run_dem(bed, tiles, threads, flags, steps, warmup=WARMUP):
-    cmd = [DEM, "--threads", str(threads), "bench", "--from", os.path.join(BENCH_DIR, bed),
-           "--steps", str(steps), "--warmup", str(warmup), "--replicate", f"{tiles},{tiles}"]
+    cmd = dem_command(bed, tiles, threads, steps, warmup)
     out = subprocess.run(cmd + flags, check=True, capture_output=True, text=True).stdout
     return json.loads(out)
+
+
+def code_version():
+    """`git describe --always --dirty` of this checkout."""
+    return subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
+                          capture_output=True, text=True).stdout.strip()
+
+
+def cpu_model(default):
+    """The CPU's model name from /proc/cpuinfo, or DEFAULT."""
+    return next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
+                 if l.startswith("model name")), default)
 
 
 def run_liggghts(steps):
@@ -360,8 +378,7 @@ def main():
             sys.exit(f"{exe} not built: run `cargo build --release --workspace`")
     os.makedirs(OUT, exist_ok=True)
     # Before this run rewrites results/bench/ (which would mark the tree dirty).
-    git = subprocess.run(["git", "-C", HERE, "describe", "--always", "--dirty"],
-                         capture_output=True, text=True).stdout.strip()
+    git = code_version()
     peer_summary, have = peer(1 if args.quick else args.repeats, args.peer_steps)
     rows = matrix(QUICK if args.quick else MATRIX, 1 if args.quick else max(2, args.repeats - 1))
     summary = summarise(rows)
@@ -375,8 +392,7 @@ def main():
         summary.update(poly_summary(poly_rows))
     else:
         poly_rows = []
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo")
-                if l.startswith("model name")), platform.processor())
+    cpu = cpu_model(platform.processor())
     prov = {
         "command": " ".join(["scripts/bench.py"] + sys.argv[1:]),
         "code_version": git,

@@ -39,14 +39,18 @@ def mean(v):
     return sum(v) / len(v) if v else float("nan")
 
 
+def steps(pv, curve):
+    """The fill's simulated time plus the compaction's (the curve's clock starts again after
+    the fill), over dt. A gyration speed-up shortens the compaction (and, with eta_fl /
+    speed-up, changes the fill), a time-step lever changes dt. dt is the run's final one
+    (the compactor may lower it once after the fill): approximate."""
+    return (pv["fill_time_s"] + curve[-1]["time_s"]) / pv["dt_s"]
+
+
 base = rows("base", "gnp_0.0")
 base_pv = prov("base", "gnp_0.0")
 model = base_pv["model_version"]
-# Steps: the fill's simulated time plus the compaction's (the curve's clock starts again
-# after the fill), over dt. A gyration speed-up shortens the compaction (and, with
-# eta_fl / speed-up, changes the fill), a time-step lever changes dt. dt is the run's final
-# one (the compactor may lower it once after the fill): approximate.
-base_steps = (base_pv["fill_time_s"] + base[-1]["time_s"]) / base_pv["dt_s"]
+base_steps = steps(base_pv, base)
 if prov("base", "gnp_6.0")["model_version"] != model:
     raise SystemExit("base: gnp_0.0 and gnp_6.0 were run under different model versions; rerun base")
 table, stale = [], []
@@ -71,7 +75,7 @@ for p in PRESETS:
         "mean_lubrication_to_contact_force": mean([x["lubrication_to_contact_force"] for x in r]),
         "dt_s": pv["dt_s"],
         "final_time_s": r[-1]["time_s"],
-        "steps_vs_base": (pv["fill_time_s"] + r[-1]["time_s"]) / pv["dt_s"] / base_steps,
+        "steps_vs_base": steps(pv, r) / base_steps,
         "wall_s": r[-1]["wall_s"],
         "forced": pv["regime"]["forced"],
         "model_version": pv["model_version"],
