@@ -7,8 +7,17 @@
 //! list and the walls, outside the force kernel, so it changes no result and costs about
 //! one pair walk per 64 steps. An overlap that grows past the bound between two checks is
 //! still caught at the next one: a failing run does not heal.
+//!
+//! The pass asks only whether any overlap passes the bound, on every thread (a yes/no has
+//! no summation order, so any thread count gives the same answer); the deepest overlap,
+//! with the first of equals in list order as before, is looked for only to write the
+//! message of a failing run. Run on one thread, the check was the last serial piece of the
+//! step: 0.7 % of a 1-thread step at 180,000 spheres (perf), so about 1.5 % of a
+//! 2-thread one.
 use crate::error::{DemError, Result};
+use crate::neighbour::CHUNK;
 use crate::simulation::Simulation;
+use rayon::prelude::*;
 
 /// Steps between two checks.
 pub const GUARD_EVERY_STEPS: u64 = 64;
@@ -69,8 +78,27 @@ impl Simulation {
         worst
     }
 
+    /// Whether any pair or wall overlap passes `bound` (or is not a number), decided on
+    /// all threads.
+    pub fn any_overlap_above(&self, bound: f64) -> bool {
+        let p = &self.particles;
+        let placed: Vec<_> = self.walls.iter().map(|w| w.placed(self.time)).collect();
+        let above = |fraction: f64| fraction > bound || fraction.is_nan();
+        (0..p.len()).into_par_iter().with_min_len(CHUNK).any(|i| {
+            self.row_overlaps(i)
+                .any(|(i, j, ov)| above(self.overlap_fraction(i, j, ov)))
+                || placed.iter().any(|pl| {
+                    pl.touch(&p.pos[i], p.radius[i])
+                        .is_some_and(|t| above(t.overlap / (2.0 * p.radius[i])))
+                })
+        })
+    }
+
     /// Stop when the deepest overlap passes `max_overlap_fraction`.
     pub(crate) fn check_overlaps(&self) -> Result<()> {
+        if !self.any_overlap_above(self.max_overlap_fraction) {
+            return Ok(());
+        }
         match self.worst_overlap() {
             Some(w) if w.fraction > self.max_overlap_fraction || w.fraction.is_nan() => {
                 Err(DemError::Unstable {
@@ -159,6 +187,55 @@ mod tests {
             }
             other => panic!("expected the overlap guard, got {other:?}"),
         }
+    }
+
+    /// The parallel yes/no agrees with the deepest overlap at every bound, for pairs and for
+    /// the three wall shapes (the mini gyratory mould: cylinder, two discs), while the
+    /// plate drives the spheres together, on one thread and on two.
+    #[test]
+    fn the_parallel_check_agrees_with_the_deepest_overlap() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/mini_gyratory.toml"
+        );
+        // Pushed harder and run longer than the example, so the bottom plate drives the
+        // spheres into each other and the walls.
+        let text = std::fs::read_to_string(path)
+            .unwrap()
+            .replace("duration_s = 5.0e-3", "duration_s = 1.0e-2")
+            .replace("force_n = [0.0, 0.0, 0.05]", "force_n = [0.0, 0.0, 1.0]");
+        let (mut sim, info) = Scene::from_toml(&text, "mini").unwrap().build().unwrap();
+        let (mut checks, mut wall_worst, mut above) = (0, 0, 0);
+        for step in 0..info.steps {
+            sim.step().unwrap();
+            if step % 100 != 0 {
+                continue;
+            }
+            let worst = sim.worst_overlap();
+            if let Some(w) = &worst {
+                wall_worst += usize::from(w.b.starts_with("wall"));
+            }
+            let deepest = worst.map_or(0.0, |w| w.fraction);
+            for bound in [0.0, 0.5 * deepest, deepest, 1.0e-3, 0.25] {
+                let want = deepest > bound;
+                above += usize::from(want);
+                for threads in [1, 2] {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(threads)
+                        .build()
+                        .unwrap();
+                    let got = pool.install(|| sim.any_overlap_above(bound));
+                    assert_eq!(got, want, "step {step}, bound {bound}, {threads} threads");
+                    checks += 1;
+                }
+            }
+        }
+        // The test saw both answers, and deepest overlaps on walls as well as between spheres.
+        assert!(
+            checks > 0 && above > 0 && above < checks / 2,
+            "{above} of {checks}"
+        );
+        assert!(wall_worst > 0, "no wall overlap was the deepest");
     }
 
     #[test]

@@ -819,16 +819,19 @@ impl Simulation {
 
     /// Every listed pair in contact, in list order: (i, j, overlap in m).
     pub fn pair_overlaps(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        (0..self.particles.len()).flat_map(move |i| self.row_overlaps(i))
+    }
+
+    /// The pairs of particle i's list row in contact, in list order: (i, j, overlap in m).
+    pub(crate) fn row_overlaps(&self, i: usize) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
         let p = &self.particles;
         let shifts = self.domain.shift_table();
         let pl = &self.pairs;
-        (0..p.len()).flat_map(move |i| {
-            pl.row(i).filter_map(move |q| {
-                let j = pl.partner[q] as usize;
-                let d = (p.pos[j] + shifts[pl.shift[q] as usize] - p.pos[i]).norm();
-                let ov = p.radius[i] + p.radius[j] - d;
-                (ov > 0.0).then_some((i, j, ov))
-            })
+        pl.row(i).filter_map(move |q| {
+            let j = pl.partner[q] as usize;
+            let d = (p.pos[j] + shifts[pl.shift[q] as usize] - p.pos[i]).norm();
+            let ov = p.radius[i] + p.radius[j] - d;
+            (ov > 0.0).then_some((i, j, ov))
         })
     }
 
