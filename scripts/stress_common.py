@@ -29,8 +29,14 @@ def is_machine_key(name):
 
 
 # A hash: 12-64 hex digits with at least one letter, not part of a number (1.0e-3) or a word.
-# (An all-digit hash prefix is missed: compared as it is, a false alarm, never a false pass.)
 HEX = re.compile(r"(?<![.\w-])(?=[0-9]*[a-f])[0-9a-f]{12,64}(?![\w.])")
+# A hash whose digits happen to be all decimal: 12 (the reports' short form) or 64 digits.
+# It is taken for a hash when it starts the SHA-256 of a file of the tree, or stands on a
+# line that says sha256; elsewhere it may be a number and is compared as it is. (Missed
+# before stop 23: a 12-digit prefix is all decimal with probability (10/16)^12 = 0.36 %, so
+# with ~5 short hashes of wall-time files in a report, about 2 % of the determinism runs
+# failed on equal outputs; one `make test` did.)
+DIGITS = re.compile(r"(?<![.\w-])[0-9]{12}(?:[0-9]{52})?(?![\w.])")
 # The provenance strip of every figure (crates/figures: FOOTER_PX rows at the bottom).
 FOOTER_PX = 30
 
@@ -93,11 +99,16 @@ def normalise(path, raw_hashes):
     if path.suffix == ".png":
         return png_rows_above_footer(data)
     if path.suffix in (".csv", ".json", ".toml", ".md", ".txt"):
-        def name(m):
+        def name(m, other="<hash>"):
             h = m.group(0)
             hit = [f for full, f in raw_hashes.items() if full.startswith(h)]
-            return "sha256-of:" + hit[0] if len(hit) == 1 else "<hash>"
-        data = HEX.sub(name, data.decode()).encode()
+            return "sha256-of:" + hit[0] if len(hit) == 1 else other
+
+        def digits(line):
+            says_hash = "sha256" in line.lower()
+            return DIGITS.sub(lambda m: name(m, "<hash>" if says_hash else m.group(0)), line)
+        text = HEX.sub(name, data.decode())
+        data = "".join(digits(l) for l in text.splitlines(keepends=True)).encode()
     if path.suffix == ".csv":
         text = data.decode()
         lines = text.splitlines(keepends=True)
