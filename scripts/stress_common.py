@@ -35,7 +35,8 @@ HEX = re.compile(r"(?<![.\w-])(?=[0-9]*[a-f])[0-9a-f]{12,64}(?![\w.])")
 # line that says sha256; elsewhere it may be a number and is compared as it is. (Missed
 # before stop 23: a 12-digit prefix is all decimal with probability (10/16)^12 = 0.36 %, so
 # with ~5 short hashes of wall-time files in a report, about 2 % of the determinism runs
-# failed on equal outputs; one `make test` did.)
+# failed on equal outputs: the likely cause of one `make test` failure here, REPORT-tiny.md
+# differing between JOBS=1 and JOBS=2, which its rerun did not repeat.)
 DIGITS = re.compile(r"(?<![.\w-])[0-9]{12}(?:[0-9]{52})?(?![\w.])")
 # The provenance strip of every figure (crates/figures: FOOTER_PX rows at the bottom).
 FOOTER_PX = 30

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Coarse-scale sensitivity study (validation/coarse_sensitivity.toml): the `base` preset for
-# both binders, the mapping, stiffness, dt and gyration speed-up presets for gnp_0.0 only
-# (PRESETS to choose others: speedup_25 costs 4x per gyration, dt_safety_01 2x), two runs
+# both binders, the mapping, stiffness (E / 5, E / 20), dt and gyration speed-up (x 100,
+# x 25: each lever halved and doubled, as issue 6 asks) presets for gnp_0.0 only (PRESETS
+# to choose others, e.g. dt_safety_01, 2x per gyration; speedup_25 alone costs 4x base's
+# steps per gyration, about 1.6 h on one core of the faster host), two runs
 # at a time (one thread each: a run's results do not depend on its thread count), into
 # results/validation/coarse_sensitivity/PRESET/; then the report
 # (scripts/coarse_sensitivity_report.py). Finished binders are skipped on a rerun.
@@ -19,7 +21,8 @@ run() {
   echo "== coarse_sensitivity $p done"
 }
 export -f run; export bin config out
-presets=${PRESETS:-mapping_eq11 stiffness_5 stiffness_20 dt_safety_04 speedup_100}
+# The longest first, so the other runs fill the second core beside it.
+presets=${PRESETS:-speedup_25 mapping_eq11 stiffness_5 stiffness_20 dt_safety_04 speedup_100}
 { echo base; for p in $presets; do echo "$p --binder gnp_0.0"; done; } \
   | xargs -P "${JOBS:-2}" -I{} bash -c 'run {}'
 # A one-binder run leaves the summary to `compactor summary` (as cluster tasks do).
