@@ -10,6 +10,17 @@ use std::path::{Path, PathBuf};
 /// (0.5-0.95 s, README).
 const FILL_ESTIMATE_S: f64 = 1.0;
 
+/// After the fill, a run evaluates the explicit lubrication limit again on the settled
+/// specimen, whose spheres have more lubricated neighbours than in the loose column, and
+/// lowers the time step to it (`run.rs`). The plan cannot know the settled packing, so it
+/// takes the compaction's time step as this fraction of the fill's. Measured lowering:
+/// 1/3.7 to 1/4.4 in the seven runs of the 50 mm validation mould, 1/4.8 in the quick
+/// preset's 40 mm mould (README, compactor: cost). Taking the low end keeps the estimate,
+/// and the Slurm time limit made from it, above the run. (Before stop 23 the plan used the
+/// fill's time step throughout: 0.38-0.54 of the steps the validation runs made;
+/// now 1.07-1.17, `tests/plan_estimate.rs`.)
+pub const SETTLED_DT_RATIO: f64 = 0.2;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum PlanFormat {
     /// Binders, particles, time step and estimated cost.
@@ -39,7 +50,10 @@ pub struct PlannedRun {
     pub binder: String,
     pub eta_fl_pa_s: f64,
     pub particles: usize,
+    /// The fill's time step (the scene's).
     pub dt_s: f64,
+    /// The compaction's, estimated: `SETTLED_DT_RATIO` x `dt_s`.
+    pub dt_compaction_s: f64,
     pub steps: f64,
 }
 
@@ -60,13 +74,15 @@ pub fn planned_runs(
     for b in &c.binders {
         let (scene, _) = crate::mould::scene_text(cfg, &mix, b, &regime, &closure_abs)?;
         let (sim, _) = dem::scene::Scene::from_toml(&scene, &b.name)?.build()?;
-        let t = FILL_ESTIMATE_S + (cfg.ramp_gyrations + cfg.gyrations as f64) * period;
+        let compaction_s = (cfg.ramp_gyrations + cfg.gyrations as f64) * period;
+        let dt_compaction_s = SETTLED_DT_RATIO * sim.dt;
         out.push(PlannedRun {
             binder: b.name.clone(),
             eta_fl_pa_s: b.eta_fl_pa_s,
             particles: sim.particles.len(),
             dt_s: sim.dt,
-            steps: (t / sim.dt).ceil(),
+            dt_compaction_s,
+            steps: (FILL_ESTIMATE_S / sim.dt + compaction_s / dt_compaction_s).ceil(),
         });
     }
     Ok(out)
@@ -95,22 +111,31 @@ pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
     match o.format {
         PlanFormat::Table => {
             println!(
-                "{:<12} {:>12} {:>10} {:>12} {:>12} {:>18}",
-                "binder", "eta_fl_pa_s", "particles", "dt_s", "est_steps", "est_particle_steps"
+                "{:<12} {:>12} {:>10} {:>12} {:>16} {:>12} {:>18}",
+                "binder",
+                "eta_fl_pa_s",
+                "particles",
+                "fill_dt_s",
+                "est_compact_dt_s",
+                "est_steps",
+                "est_particle_steps"
             );
             for r in &runs {
                 println!(
-                    "{:<12} {:>12.4e} {:>10} {:>12.3e} {:>12.3e} {:>18.3e}",
+                    "{:<12} {:>12.4e} {:>10} {:>12.3e} {:>16.3e} {:>12.3e} {:>18.3e}",
                     r.binder,
                     r.eta_fl_pa_s,
                     r.particles,
                     r.dt_s,
+                    r.dt_compaction_s,
                     r.steps,
                     r.steps * r.particles as f64
                 );
             }
             println!(
-                "(filling taken as {FILL_ESTIMATE_S} s of simulated time, then the ramp and the gyrations)"
+                "(filling taken as {FILL_ESTIMATE_S} s of simulated time at the fill's dt; the ramp and \
+                 the gyrations at {SETTLED_DT_RATIO} x it, the low end of the lowering to the settled \
+                 specimen's lubrication limit measured so far: the run sets its own)"
             );
         }
         PlanFormat::Ids => unreachable!("answered above"),
