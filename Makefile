@@ -111,7 +111,7 @@ COST_PRESETS := n500_s05 n500_s1 n500_s2 n1000_s05 n1000_s1 n1000_s2 n2000_s05 n
   n1000_s1_k3e3 n1000_s1_k3e4 n1000_s1_dt01 n1000_s1_dt04
 VAL := $(RESULTS)/validation
 
-validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, error vs cost, fit; compactor sensitivity) into results/validation/ (~2 h)
+validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, error vs cost, fit; compactor sensitivity) into results/validation/ (~3 h)
 	scripts/validate_fine.sh validation/fine_size.toml fine_size n500 n1000 n2000 n4000
 	scripts/validate_fine.sh validation/fine_dry.toml fine_dry -
 	scripts/validate_fine.sh validation/fine_collapse.toml fine_collapse -
@@ -127,7 +127,7 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	$(MAKE) validate-coarse
 	python3 scripts/error_vs_time.py $(VAL)
 
-validate-coarse: build ## Compactor sensitivity to the levers and the eta mapping (~100 min) into results/validation/coarse_sensitivity/
+validate-coarse: build ## Compactor sensitivity to the levers (each halved and doubled) and the eta mapping (~2 h) into results/validation/coarse_sensitivity/
 	scripts/validate_coarse.sh
 
 bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~6 min, +7 once for the polydisperse beds; writes results/bench/)

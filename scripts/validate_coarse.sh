@@ -2,8 +2,8 @@
 # Coarse-scale sensitivity study (validation/coarse_sensitivity.toml): the `base` preset for
 # both binders, the mapping, stiffness (E / 5, E / 20), dt and gyration speed-up (x 100,
 # x 25: each lever halved and doubled, as issue 6 asks) presets for gnp_0.0 only (PRESETS
-# to choose others, e.g. dt_safety_01, 2x per gyration; speedup_25 alone costs 4x base's
-# steps per gyration, about 1.6 h on one core of the faster host), two runs
+# to choose others, e.g. dt_safety_01, 2x per gyration; speedup_25 costs 2.1x base's steps
+# per gyration, 1.7x a base run, measured), two runs
 # at a time (one thread each: a run's results do not depend on its thread count), into
 # results/validation/coarse_sensitivity/PRESET/; then the report
 # (scripts/coarse_sensitivity_report.py). Finished binders are skipped on a rerun.
@@ -16,7 +16,9 @@ out=$here/results/validation/coarse_sensitivity
 mkdir -p "$out"
 run() {
   local p=$1; shift
-  "$bin" --threads 1 run --config "$config" --preset "$p" --out "$out/$p" "$@" > "$out/$p.log" 2>&1 \
+  # Appended: a rerun that skips a finished binder keeps the log of the run that made it.
+  echo "== $(date -u +%FT%TZ) compactor run --preset $p $*" >> "$out/$p.log"
+  "$bin" --threads 1 run --config "$config" --preset "$p" --out "$out/$p" "$@" >> "$out/$p.log" 2>&1 \
     || { echo "compactor --preset $p failed; see $out/$p.log" >&2; return 1; }
   echo "== coarse_sensitivity $p done"
 }
