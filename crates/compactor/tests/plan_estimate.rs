@@ -6,6 +6,7 @@
 //! as the plan did before stop 23, estimates 0.38-0.54 of the steps made and fails here;
 //! this plan estimates 1.07-1.17 of them.
 use compactor::plan::planned_runs;
+use compactor::run::GyrationRow;
 use std::path::Path;
 
 fn repo() -> &'static Path {
@@ -21,9 +22,12 @@ fn measured_steps(preset: &str, binder: &str, fill_dt_s: f64) -> f64 {
         &std::fs::read_to_string(dir.join(format!("{binder}.provenance.json"))).unwrap(),
     )
     .unwrap();
-    let curve = std::fs::read_to_string(dir.join(format!("{binder}.csv"))).unwrap();
-    let last = curve.lines().last().unwrap();
-    let compaction_s: f64 = last.split(',').nth(1).unwrap().parse().unwrap();
+    let curve: Vec<GyrationRow> = csv::Reader::from_path(dir.join(format!("{binder}.csv")))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let compaction_s = curve.last().unwrap().time_s;
     pv["fill_time_s"].as_f64().unwrap() / fill_dt_s + compaction_s / pv["dt_s"].as_f64().unwrap()
 }
 
