@@ -51,7 +51,7 @@ pub struct FineConfig {
     /// Strain-adaptive transient (default 12: the slosh at I ~ 0.3 lasts about 8, and a
     /// window that fails there needs room for a second one): while the bulk phi still drifts or the two walls' stresses
     /// still differ (the packing's momentum changes) at the end of the transient window, the
-    /// window is extended by 0.5, up to this strain (rules: `run::TRANSIENT_PHI_DRIFT`).
+    /// window is extended by 0.5, up to this strain (rules: `transient::TRANSIENT_PHI_DRIFT`).
     /// Viscous points (J >= 0.1) dilate for several units of strain and inertial ones
     /// (I ~ 0.4) slosh for about 8 (results/validation/). A measurement window that then
     /// fails the steady tests is also taken as transient and a new one started, as long as

@@ -9,6 +9,7 @@ use crate::measure::{
 use crate::slip_control::{
     adaptive_correction, corrected_speed, ADAPTIVE_SETTLE_STRAIN, CONTROL_STRAIN,
 };
+use crate::transient::{transient_unfinished, Probe, PHI_PROBE_STRAIN, TRANSIENT_EXTENSION};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -16,37 +17,11 @@ use std::time::Instant;
 /// Largest inertial number of the compression: the top wall descends no faster than
 /// I_c H sqrt(sigma/rho) / d, so the packing is compressed quasi-statically.
 const COMPRESSION_INERTIAL_NUMBER: f64 = 0.01;
-/// Adaptive transient (`max_transient_strain`): phi and the two walls' stresses are probed
-/// every PHI_PROBE_STRAIN; the transient is extended by TRANSIENT_EXTENSION while either
-/// - the mean phi of its last 0.25 strain and of the 0.25 before differ by more than
-///   TRANSIENT_PHI_DRIFT (a drift of 0.008 per unit strain; steady points scatter by about
-///   5e-4): the packing still dilates or compacts; or
-/// - over its last unit of strain, the mean top-minus-bottom wall stress (normal, or shear)
-///   exceeds TRANSIENT_WALL_IMBALANCE of the mean stress: the packing's momentum is still
-///   changing. At I ~ 0.4 the packing's centre of mass sloshes between the walls for a
-///   strain of about 8 after the start (bottom-wall sigma 0-20 % of the top's at strain 1-3,
-///   170 % at 6; measured), while in the steady state the one-strain means scatter by up to
-///   18 %; hence 25 %.
-const PHI_PROBE_STRAIN: f64 = 0.025;
-pub const TRANSIENT_PHI_DRIFT: f64 = 2e-3;
-pub const TRANSIENT_WALL_IMBALANCE: f64 = 0.25;
-const TRANSIENT_EXTENSION: f64 = 0.5;
 /// Steady flag: drift across the measurement window a steady point may carry (when the
 /// t-test finds one): phi by 2e-3 (the scatter of phi between the ratios J/I^2 at one K),
 /// mu_eff by 3 % (its typical block error).
 pub const STEADY_PHI_DRIFT: f64 = 2e-3;
 pub const STEADY_MU_DRIFT: f64 = 0.03;
-
-/// One probe of the transient.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-struct Probe {
-    strain: f64,
-    phi: f64,
-    tau_pa: f64,
-    sigma_pa: f64,
-    tau_wall_diff_pa: f64,
-    sigma_wall_diff_pa: f64,
-}
 
 /// One row of sweep.csv.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -159,47 +134,6 @@ struct PointCheckpoint {
     driver: Driver,
 }
 
-/// Mean of `f` over the probes with strain in (lo, hi]; None when there are none.
-fn probe_mean(probes: &[Probe], lo: f64, hi: f64, f: impl Fn(&Probe) -> f64) -> Option<f64> {
-    let v: Vec<f64> = probes
-        .iter()
-        .filter(|p| p.strain > lo && p.strain <= hi)
-        .map(f)
-        .collect();
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-/// Whether the transient ending at `end` is unfinished (rules at [`TRANSIENT_PHI_DRIFT`]).
-fn transient_unfinished(probes: &[Probe], end: f64) -> bool {
-    let hi = end + PHI_PROBE_STRAIN;
-    let phi_drift = match (
-        probe_mean(probes, end - 0.5, end - 0.25, |p| p.phi),
-        probe_mean(probes, end - 0.25, hi, |p| p.phi),
-    ) {
-        (Some(a), Some(b)) => (b - a).abs() > TRANSIENT_PHI_DRIFT,
-        _ => false,
-    };
-    let unbalanced = |diff: fn(&Probe) -> f64, value: fn(&Probe) -> f64| {
-        // Only once a whole unit of strain has been probed.
-        if probes
-            .first()
-            .is_none_or(|p| p.strain > end - 1.0 + PHI_PROBE_STRAIN)
-        {
-            return false;
-        }
-        match (
-            probe_mean(probes, end - 1.0, hi, diff),
-            probe_mean(probes, end - 1.0, hi, value),
-        ) {
-            (Some(d), Some(v)) => d.abs() > TRANSIENT_WALL_IMBALANCE * v.abs(),
-            _ => false,
-        }
-    };
-    phi_drift
-        || unbalanced(|p| p.sigma_wall_diff_pa, |p| p.sigma_pa)
-        || unbalanced(|p| p.tau_wall_diff_pa, |p| p.tau_pa)
-}
-
 /// Reduction of one measurement window.
 struct WindowStats {
     mu: f64,
@@ -264,6 +198,15 @@ pub fn compression_speed(cfg: &FineConfig, sigma_pa: f64) -> f64 {
         / cfg.diameter_mean_m
 }
 
+/// What [`run_point`] reports as it goes.
+pub enum PointEvent {
+    /// Fraction of the shear strain done (the total grows with the adaptive transient).
+    Progress(f64),
+    /// A decision of the driver, for the log: the shear started, the transient was extended
+    /// (and why), the wall speed was corrected, the measurement started or was restarted.
+    Note(String),
+}
+
 /// Outcome of [`run_point`]: finished, or stopped on request (simulated kill).
 pub enum PointRun {
     Done(Box<PointOutcome>),
@@ -271,13 +214,13 @@ pub enum PointRun {
 }
 
 /// Run one point, resuming from its checkpoint when one of the same inputs exists.
-/// `progress` gets the fraction of the shear strain done now and then.
+/// `report` gets the fraction of the shear strain done now and then, and the driver's decisions.
 pub fn run_point(
     cfg: &FineConfig,
     p: &ResolvedPoint,
     input_sha256: &str,
     ctl: &PointControl,
-    progress: &mut dyn FnMut(f64),
+    report: &mut dyn FnMut(PointEvent),
 ) -> Result<PointRun> {
     let (scene, geom) = scene_text(cfg, p)?;
     let d = cfg.diameter_mean_m;
@@ -344,6 +287,9 @@ pub fn run_point(
     let mut last_ckpt = Instant::now();
     let mut last_ckpt_step = 0u64;
     let mut last_report = dr.strain;
+    // The first Progress event of this run is sent when shearing starts (or resumes), so the
+    // sweep's ETA counts the rate from there, not from the compression or the checkpoint load.
+    let mut shear_reported = false;
     loop {
         match dr.phase.clone() {
             // Compression, dry, speed-capped; done when the top wall has stopped (< 1e-3 d
@@ -376,6 +322,13 @@ pub fn run_point(
                     }
                     dr.profile = Some(Profile::new(z_lo - d, z_hi + d, 0.5 * d, area));
                     dr.phase = Phase::Shear;
+                    report(PointEvent::Note(format!(
+                        "compressed in {} inertial times{}, gap {:.1} d; shearing at v_wall {:.4e} m/s",
+                        chunk + 1,
+                        if dr.settled { "" } else { " (not settled)" },
+                        (z_hi - z_lo) / d,
+                        dr.v_wall
+                    )));
                 } else {
                     dr.phase = Phase::Compress {
                         chunk: chunk + 1,
@@ -384,15 +337,31 @@ pub fn run_point(
                 }
             }
             Phase::Shear => {
+                if !shear_reported {
+                    shear_reported = true;
+                    report(PointEvent::Progress(dr.strain / total(&dr)));
+                }
                 if dr.strain >= total(&dr) {
                     // A window that is not steady was still transient: start a new one,
                     // as long as the new window starts within max_transient_strain.
+                    let w = window_stats(&dr.samples, cfg.blocks);
                     let restart = cfg.max_transient_strain > cfg.transient_strain
                         && dr.strain <= cfg.max_transient_strain + 1e-12
-                        && !window_stats(&dr.samples, cfg.blocks).steady;
+                        && !w.steady;
                     if !restart {
                         break;
                     }
+                    report(PointEvent::Note(format!(
+                        "strain {:.2}: measurement window {} not steady (drift of mu_eff {:+.3}, \
+                         of phi {:+.4}; walls apart by {:+.0} % in tau, {:+.0} % in sigma): \
+                         a new window starts",
+                        dr.strain,
+                        dr.windows,
+                        w.mu_drift,
+                        w.phi_drift,
+                        100.0 * w.tau_imbalance,
+                        100.0 * w.sigma_imbalance
+                    )));
                     dr.transient_end = dr.strain;
                     dr.next_sample = dr.strain;
                     dr.samples.clear();
@@ -461,6 +430,15 @@ pub fn run_point(
                             let r = &dr.control_rates;
                             if let Some(v) = adaptive_correction(dr.v_wall, p.v_wall_m_s, target, r)
                             {
+                                let measured = r.iter().sum::<f64>() / r.len() as f64;
+                                report(PointEvent::Note(format!(
+                                    "strain {:.2}: bulk shear rate {:.2} x the target over the \
+                                     last window; v_wall {:.4e} -> {:.4e} m/s",
+                                    dr.strain,
+                                    measured / target,
+                                    dr.v_wall,
+                                    v
+                                )));
                                 dr.v_wall = v;
                                 sim.groups[1].body.velocity = dem::Vec3::new(v, 0.0, 0.0);
                                 dr.last_adaptive_correction = dr.strain;
@@ -469,12 +447,29 @@ pub fn run_point(
                         dr.control_rates.clear();
                         settling = dr.strain - dr.last_adaptive_correction < ADAPTIVE_SETTLE_STRAIN;
                     }
-                    if at_transient_end
-                        && (settling || transient_unfinished(&dr.probes, dr.transient_end))
-                        && dr.transient_end + TRANSIENT_EXTENSION <= max_t + 1e-12
-                    {
-                        dr.transient_end += TRANSIENT_EXTENSION;
-                        dr.next_sample = dr.transient_end;
+                    if at_transient_end {
+                        let why = if settling {
+                            Some(format!(
+                                "the wall speed was corrected {:.2} strain ago (needs {ADAPTIVE_SETTLE_STRAIN})",
+                                dr.strain - dr.last_adaptive_correction
+                            ))
+                        } else {
+                            transient_unfinished(&dr.probes, dr.transient_end)
+                        };
+                        let extend = why.is_some()
+                            && dr.transient_end + TRANSIENT_EXTENSION <= max_t + 1e-12;
+                        let msg = match why {
+                            Some(why) if extend => {
+                                dr.transient_end += TRANSIENT_EXTENSION;
+                                dr.next_sample = dr.transient_end;
+                                format!("transient extended to {:.2}: {why}", dr.transient_end)
+                            }
+                            Some(why) => {
+                                format!("transient at its limit {max_t}, measuring although {why}")
+                            }
+                            None => "transient over, measuring".to_string(),
+                        };
+                        report(PointEvent::Note(format!("strain {:.2}: {msg}", dr.strain)));
                     }
                 }
                 if dr.strain >= dr.next_sample {
@@ -486,7 +481,7 @@ pub fn run_point(
                 }
                 if dr.strain - last_report > 0.02 * total(&dr) {
                     last_report = dr.strain;
-                    progress(dr.strain / total(&dr));
+                    report(PointEvent::Progress(dr.strain / total(&dr)));
                 }
             }
         }
@@ -576,77 +571,4 @@ pub fn run_point(
         profile,
         scene,
     })))
-}
-
-#[cfg(test)]
-mod adaptive_transient_tests {
-    use super::*;
-
-    fn probes(f: impl Fn(f64) -> Probe) -> Vec<Probe> {
-        (0..=40).map(|k| f(k as f64 * PHI_PROBE_STRAIN)).collect()
-    }
-
-    fn balanced(strain: f64, phi: f64) -> Probe {
-        Probe {
-            strain,
-            phi,
-            tau_pa: 30.0,
-            sigma_pa: 100.0,
-            tau_wall_diff_pa: 0.0,
-            sigma_wall_diff_pa: 0.0,
-        }
-    }
-
-    /// +-1 alternating with the probe index.
-    fn alt(s: f64) -> f64 {
-        if ((s / PHI_PROBE_STRAIN).round() as i64) % 2 == 0 {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-
-    #[test]
-    fn drift_is_found_and_a_steady_phi_is_not() {
-        // Dilating by 0.1 per unit strain (a viscous point early on): the halves differ by 0.025.
-        assert!(transient_unfinished(
-            &probes(|s| balanced(s, 0.58 - 0.1 * s)),
-            1.0
-        ));
-        // Steady with +-5e-4 alternating scatter.
-        assert!(!transient_unfinished(
-            &probes(|s| balanced(s, 0.6 + 5e-4 * alt(s))),
-            1.0
-        ));
-        // No probes: no decision to extend.
-        assert!(!transient_unfinished(&[], 1.0));
-    }
-
-    #[test]
-    fn sloshing_is_found_and_balanced_noise_is_not() {
-        // Bottom wall at 60 % of the top's (mean sigma 80, diff 40): unfinished.
-        let slosh = probes(|s| Probe {
-            sigma_pa: 80.0,
-            sigma_wall_diff_pa: 40.0,
-            ..balanced(s, 0.4)
-        });
-        assert!(transient_unfinished(&slosh, 1.0));
-        // A 10 % shear imbalance is within the rule; 40 % is not.
-        let shear = |x: f64| {
-            probes(move |s| Probe {
-                tau_wall_diff_pa: x * 30.0,
-                ..balanced(s, 0.4)
-            })
-        };
-        assert!(!transient_unfinished(&shear(0.1), 1.0));
-        assert!(transient_unfinished(&shear(0.4), 1.0));
-        // Large instantaneous differences that cancel over the unit strain: finished.
-        let noisy = probes(|s| Probe {
-            sigma_wall_diff_pa: 80.0 * alt(s),
-            ..balanced(s, 0.4)
-        });
-        assert!(!transient_unfinished(&noisy, 1.0));
-        // Less than a unit of strain probed: the balance rule does not decide.
-        assert!(!transient_unfinished(&slosh[20..], 1.0));
-    }
 }

@@ -28,7 +28,7 @@ pub const CONTROL_STRAIN: f64 = 0.1;
 /// the row records the K measured, which is what the fit uses).
 pub const ADAPTIVE_RATE_TOLERANCE: f64 = 0.1;
 /// Adaptive stage: strain after a correction before the next one and before the transient
-/// may end: the transient rules look back one unit of strain (run::TRANSIENT_WALL_IMBALANCE).
+/// may end: the transient rules look back one unit of strain (transient::TRANSIENT_WALL_IMBALANCE).
 pub const ADAPTIVE_SETTLE_STRAIN: f64 = 1.0;
 
 /// Adaptive stage: fewest bulk-rate samples a correction is judged on. The nominal stage

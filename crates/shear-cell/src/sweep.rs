@@ -8,7 +8,7 @@
 //! finished point, a rerun skips unchanged points, and job-array tasks (`--point ID`) can
 //! share one folder.
 use crate::config::{load, FineConfig, ResolvedPoint};
-use crate::run::{run_point, PointControl, PointOutcome, PointRun, SweepRow};
+use crate::run::{run_point, PointControl, PointEvent, PointOutcome, PointRun, SweepRow};
 use anyhow::{bail, Context, Result};
 use dem::output::{atomic_write, sha256_bytes};
 use std::path::{Path, PathBuf};
@@ -178,7 +178,6 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
     }
     for (k, p) in todo.iter().enumerate() {
         let hash = input_hash(&cfg, p);
-        let t0 = Instant::now();
         let quiet = opts.quiet;
         let id = p.point_id.clone();
         let n_todo = todo.len();
@@ -191,16 +190,44 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
             point_bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
         }
         let mut last = Instant::now();
-        let mut progress = |f: f64| {
+        // Fraction done when this run started reporting: a resumed point's ETA counts only
+        // the strain run since.
+        // The clock for the rate starts at that first event (run_point sends one as shearing
+        // starts), so neither compression nor loading a checkpoint counts.
+        let mut f0: Option<(f64, Instant)> = None;
+        let mut progress = |e: PointEvent| {
+            let f = match e {
+                PointEvent::Progress(f) => {
+                    f0.get_or_insert((f, Instant::now()));
+                    f
+                }
+                PointEvent::Note(n) if !quiet => {
+                    let line = format!("shear-cell: point {id}: {n}");
+                    if bars {
+                        let _ = multi.println(line);
+                    } else {
+                        eprintln!("{line}");
+                    }
+                    return;
+                }
+                PointEvent::Note(_) => return,
+            };
             point_bar.set_position((1000.0 * f) as u64);
             if !quiet && !bars && last.elapsed().as_secs_f64() > 10.0 {
                 last = Instant::now();
-                let el = t0.elapsed().as_secs_f64();
+                // The planned strain grows when the transient is extended, so the fraction
+                // can stand still or fall: no ETA until it has moved past where it started.
+                let eta = match f0 {
+                    Some((f_start, t_start)) if f > f_start => format!(
+                        "{:.0} s",
+                        t_start.elapsed().as_secs_f64() * (1.0 - f) / (f - f_start)
+                    ),
+                    _ => "pending".to_string(),
+                };
                 eprintln!(
-                    "shear-cell: point {id} ({}/{n_todo}) {:.0}% of its strain, point ETA {:.0} s, sweep elapsed {:.0} s",
+                    "shear-cell: point {id} ({}/{n_todo}) {:.0}% of its strain, point ETA {eta}, sweep elapsed {:.0} s",
                     k + 1,
                     100.0 * f,
-                    el * (1.0 - f) / f.max(1e-9),
                     sweep_start.elapsed().as_secs_f64()
                 );
             }
