@@ -100,6 +100,8 @@ where
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(y_label)
+            .x_label_formatter(&figures::tick_label)
+            .y_label_formatter(&figures::tick_label)
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
             .draw()
@@ -192,7 +194,9 @@ pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> R
         "K = J + a I²  (-)",
         "mu_eff = tau / sigma  (-)",
         k_range.clone().log_scale(),
-        (m_lo / 1.2..m_hi * 1.2).log_scale(),
+        (m_lo / 1.2..m_hi * 1.2)
+            .log_scale()
+            .with_key_points(figures::log_ticks(m_lo / 1.2, m_hi * 1.2)),
         &mu,
         footer,
     )?;

@@ -90,8 +90,91 @@ where
         .map_err(|e| e.to_string())
 }
 
+/// An axis tick's label: at most 3 significant digits, plain from 1e-3 to 1e4 and
+/// `1e-5`-style outside, trailing zeros dropped. Plotters' default prints a log axis's
+/// ticks with their float noise (`9.999999999999999e-6`).
+pub fn tick_label(v: &f64) -> String {
+    let v = *v;
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let trim = |s: String| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    let a = v.abs();
+    if (1e-3..1e4).contains(&a) {
+        let e = a.log10().floor() as i32;
+        let decimals = (2 - e).max(0) as usize;
+        // Above 100, round to 3 significant digits before printing without decimals.
+        let v = if e > 2 {
+            let q = 10f64.powi(e - 2);
+            (v / q).round() * q
+        } else {
+            v
+        };
+        trim(format!("{v:.decimals$}"))
+    } else {
+        let s = format!("{v:.2e}");
+        let (mantissa, exponent) = s.split_once('e').expect("exponent form");
+        format!("{}e{exponent}", trim(mantissa.to_string()))
+    }
+}
+
+/// Ticks of a log axis from `lo` to `hi` (both > 0): 1, 2, 3 and 5 times each power of ten in
+/// the range, or only the powers when it spans more than two decades. Plotters labels
+/// only the powers, which leaves a one-decade axis (mu_eff) with a single label.
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let steps: &[f64] = if hi / lo > 100.0 {
+        &[1.0]
+    } else {
+        &[1.0, 2.0, 3.0, 5.0]
+    };
+    let (e0, e1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    (e0..=e1)
+        .flat_map(|e| steps.iter().map(move |m| m * 10f64.powi(e)))
+        .filter(|t| (lo..=hi).contains(t))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn log_ticks_are_1_2_3_5_in_a_narrow_range_and_decades_in_a_wide_one() {
+        let t = super::log_ticks(0.18, 2.6);
+        let want = [0.2, 0.3, 0.5, 1.0, 2.0];
+        assert_eq!(t.len(), want.len(), "{t:?}");
+        for (a, b) in t.iter().zip(want) {
+            assert!((a / b - 1.0).abs() < 1e-12, "{t:?}");
+        }
+        assert_eq!(super::log_ticks(3e-8, 0.2).len(), 7);
+    }
+
+    #[test]
+    fn tick_labels_drop_float_noise() {
+        let cases = [
+            (9.999999999999999e-6, "1e-5"),
+            (1e-7, "1e-7"),
+            (2.5e-8, "2.5e-8"),
+            (0.0010000000000000002, "0.001"),
+            (0.01, "0.01"),
+            (0.56, "0.56"),
+            (0.6049999999, "0.605"),
+            (1.0, "1"),
+            (30.000000000000004, "30"),
+            (1234.5, "1230"),
+            (2.0e5, "2e5"),
+            (-0.25, "-0.25"),
+            (0.0, "0"),
+        ];
+        for (v, want) in cases {
+            assert_eq!(super::tick_label(&v), want, "{v}");
+        }
+    }
+
     /// A figure is written whole (PNG signature) and no `.part` file is left.
     #[test]
     fn writes_a_png_atomically() {
