@@ -113,7 +113,7 @@ VAL := $(RESULTS)/validation
 VAL_FIT_SWEEPS = $(VAL)/fine_collapse/all/sweep.csv $(VAL)/fine_dry/all/sweep.csv $(VAL)/fine_kone/all/sweep.csv \
   $(VAL)/fine_lowk/all/sweep.csv
 
-validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, K = 1, low K, error vs cost, fits; compactor sensitivity) into results/validation/ (~4 h)
+validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse on K, K = 1, low K, error vs cost, fits; compactor sensitivity) into results/validation/ (~6 h)
 	scripts/validate_fine.sh validation/fine_size.toml fine_size n500 n1000 n2000 n4000
 	scripts/validate_fine.sh validation/fine_dry.toml fine_dry -
 	scripts/validate_fine.sh validation/fine_collapse.toml fine_collapse -

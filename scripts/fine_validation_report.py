@@ -151,20 +151,23 @@ if kone:
 
 lowk = rows("fine_lowk")
 if lowk:
-    L.append("## Low K: the default sweep's K = 1e-6 targets, three ratios (same cell, `rate_control_adaptive = true`)\n")
+    L.append("## Low K: the default sweep's targets at K <= 1e-6 (same cell, `rate_control_adaptive = true`)\n")
     L.append("`validation/fine_lowk.toml`. Reference: the dry study's quasi-static point and Eq. 8 / Eq. 9 with Table 2.\n")
-    L.append("| point | K measured | I / target I | mu_eff (walls) | mu_eff (bulk tensor) | Eq. 8 (paper) | phi | Eq. 9 (paper) | transient strain | windows | steady | wall s |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("| point | target K | K measured | I / target I | mu_eff (walls) | mu_eff (bulk tensor) | Eq. 8 (paper) | phi | Eq. 9 (paper) | transient strain | windows | steady | wall s |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in sorted(lowk, key=lambda r: r["point_id"]):
         km = f(r, "k_number")
-        L.append(f"| {r['point_id']} | {km:.3e} | {f(r,'inertial_number')/f(r,'target_inertial_number'):.3f} | {pm(r, 'mu_eff')} | "
+        it = f(r, "target_inertial_number")
+        kt = f(r, "target_viscous_number") + A * it * it
+        L.append(f"| {r['point_id']} | {kt:.0e} | {km:.3e} | {f(r,'inertial_number')/it:.3f} | {pm(r, 'mu_eff')} | "
                  f"{f(r,'mu_eff_bulk'):.4f} | {mu_eq8(km):.4f} | {pm(r, 'phi')} | {phi_eq9(km):.4f} | "
                  f"{f(r,'transient_strain_used'):.1f} | {r['measurement_windows']} | {r['steady']} | {f(r,'wall_s'):.0f} |")
-    st = [r for r in lowk if r["steady"] == "true"]
+    # The spread between the ratios at one K (K = 1e-6, the one K run at all three).
+    st = [r for r in lowk if r["steady"] == "true" and r["point_id"].endswith("_km6")]
     if qs and len(st) > 1:
         m = [f(r, "mu_eff") for r in st]; ph = [f(r, "phi") for r in st]
         L.append("")
-        L.append(f"Spread between the ratios: mu_eff {min(m):.4f}-{max(m):.4f} ({100*(max(m)-min(m))/(sum(m)/len(m)):.1f} %), phi {min(ph):.4f}-{max(ph):.4f};")
+        L.append(f"Spread between the ratios at K = 1e-6: mu_eff {min(m):.4f}-{max(m):.4f} ({100*(max(m)-min(m))/(sum(m)/len(m)):.1f} %), phi {min(ph):.4f}-{max(ph):.4f};")
         L.append(f"the dry quasi-static point (I = {f(qs,'inertial_number'):.4f}): mu_eff = {pm(qs, 'mu_eff')}, phi = {f(qs,'phi'):.4f}.")
     L.append("")
 
@@ -208,7 +211,7 @@ if os.path.exists(show):
     L.append("```")
     L.append(open(show).read().rstrip())
     L.append("```\n")
-    pts = [r for r in dry + col if f(r, "mu_eff") > 0 and f(r, "k_number") <= 2e-3 and r["steady"] == "true"]
+    pts = [r for r in dry + col + lowk if f(r, "mu_eff") > 0 and f(r, "k_number") <= 2e-3 and r["steady"] == "true"]
     if len(pts) > 3:
         # Weighted straight line mu = c0 + c1 sqrt(K): Eq. 8 to first order in sqrt(K/K_0).
         w = [1 / f(r, "mu_eff_stderr") ** 2 for r in pts]
