@@ -237,6 +237,12 @@ const T975: [f64; 10] = [
     12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
 ];
 
+/// The two-sided 95 % Student t quantile for `dof` degrees of freedom (1.96 past 10; dof 0
+/// has none, and gets the dof 1 value).
+pub fn t975(dof: usize) -> f64 {
+    T975.get(dof.max(1) - 1).copied().unwrap_or(1.96)
+}
+
 /// No drift between windows: the least-squares slope of the block means is not
 /// significantly different from zero (two-sided t-test at 95 %, the slope's error from the
 /// blocks' scatter about the line, b - 2 degrees of freedom). A steady series is flagged
@@ -247,7 +253,7 @@ pub fn is_steady(block_means: &[f64]) -> bool {
         return false;
     }
     let (slope, se_slope, ym) = block_slope(block_means);
-    let t_crit = T975.get(block_means.len() - 3).copied().unwrap_or(1.96);
+    let t_crit = t975(block_means.len() - 2);
     if se_slope > 1e-12 * ym.abs() {
         slope.abs() <= t_crit * se_slope
     } else {
@@ -308,7 +314,7 @@ pub fn walls_balanced(diff_block_means: &[f64], scale: f64) -> bool {
         .map(|x| (x - m).powi(2))
         .sum::<f64>()
         / (b - 1) as f64;
-    let t_crit = T975.get(b - 2).copied().unwrap_or(1.96);
+    let t_crit = t975(b - 1);
     m.abs() <= (t_crit * (var / b as f64).sqrt()).max(WALL_BALANCE_TOLERANCE * scale.abs())
 }
 

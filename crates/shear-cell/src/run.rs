@@ -7,7 +7,8 @@ use crate::measure::{
     walls_balanced, window_drift, Profile, Sample,
 };
 use crate::slip_control::{
-    adaptive_correction, corrected_speed, ADAPTIVE_SETTLE_STRAIN, CONTROL_STRAIN,
+    adaptive_judgement, corrected_speed, settled, Judgement, ADAPTIVE_HORIZON_SAMPLES,
+    ADAPTIVE_RATE_TOLERANCE, ADAPTIVE_SETTLE_STRAIN, CONTROL_STRAIN,
 };
 use crate::transient::{transient_unfinished, Probe, PHI_PROBE_STRAIN, TRANSIENT_EXTENSION};
 use anyhow::{Context, Result};
@@ -189,6 +190,58 @@ fn window_stats(samples: &[Sample], blocks: usize) -> WindowStats {
         tau_imbalance: tau_diff / tau,
         sigma_imbalance: sigma_diff / sigma,
         steady,
+    }
+}
+
+/// The adaptive stage of the slip control at the end of a transient window: judge the bulk
+/// rates sampled since the packing settled, and correct the wall speed when they call for
+/// it (slip_control::adaptive_judgement). Returns why the transient is held, if it is.
+fn steer_adaptively(
+    dr: &mut Driver,
+    sim: &mut dem::simulation::Simulation,
+    target: f64,
+    nominal: f64,
+    report: &mut dyn FnMut(PointEvent),
+) -> Option<String> {
+    let since = dr.strain - dr.last_adaptive_correction;
+    if !settled(since) {
+        // The packing is still answering the last correction: its rates are not judged.
+        dr.control_rates.clear();
+        return Some(format!(
+            "the wall speed was corrected {since:.2} strain ago (needs {ADAPTIVE_SETTLE_STRAIN})"
+        ));
+    }
+    match adaptive_judgement(dr.v_wall, nominal, target, &dr.control_rates) {
+        Judgement::Correct { v_wall, estimate } => {
+            report(PointEvent::Note(format!(
+                "strain {:.2}: bulk shear rate {}; v_wall {:.4e} -> {:.4e} m/s",
+                dr.strain,
+                estimate.relative_to(target),
+                dr.v_wall,
+                v_wall
+            )));
+            dr.v_wall = v_wall;
+            sim.groups[1].body.velocity = dem::Vec3::new(v_wall, 0.0, 0.0);
+            dr.last_adaptive_correction = dr.strain;
+            dr.control_rates.clear();
+            Some("the wall speed was corrected 0.00 strain ago".into())
+        }
+        judged => {
+            // Left alone: judged again a window later on more samples (at most the
+            // horizon's worth are kept).
+            let n = dr.control_rates.len();
+            dr.control_rates
+                .drain(..n.saturating_sub(ADAPTIVE_HORIZON_SAMPLES));
+            match judged {
+                Judgement::Uncertain(e) => Some(format!(
+                    "the bulk shear rate is {}: more than {:.0} % off but within its noise, \
+                     judged again on more samples",
+                    e.relative_to(target),
+                    100.0 * ADAPTIVE_RATE_TOLERANCE
+                )),
+                _ => None,
+            }
+        }
     }
 }
 
@@ -423,41 +476,23 @@ pub fn run_point(
                         dr.next_control_sample = dr.strain + 0.1 * CONTROL_STRAIN;
                     }
                     let at_transient_end = dr.samples.is_empty() && dr.strain >= dr.next_sample;
-                    let mut settling = false;
-                    if let (Some(target), true) = (steer, at_transient_end) {
-                        let since = dr.strain - dr.last_adaptive_correction;
-                        if since >= ADAPTIVE_SETTLE_STRAIN {
-                            let r = &dr.control_rates;
-                            if let Some(v) = adaptive_correction(dr.v_wall, p.v_wall_m_s, target, r)
-                            {
-                                let measured = r.iter().sum::<f64>() / r.len() as f64;
-                                report(PointEvent::Note(format!(
-                                    "strain {:.2}: bulk shear rate {:.2} x the target over the \
-                                     last window; v_wall {:.4e} -> {:.4e} m/s",
-                                    dr.strain,
-                                    measured / target,
-                                    dr.v_wall,
-                                    v
-                                )));
-                                dr.v_wall = v;
-                                sim.groups[1].body.velocity = dem::Vec3::new(v, 0.0, 0.0);
-                                dr.last_adaptive_correction = dr.strain;
-                            }
+                    // Why the adaptive stage holds the transient, if it does.
+                    let hold = match (steer, at_transient_end) {
+                        (Some(target), true) => {
+                            steer_adaptively(&mut dr, &mut sim, target, p.v_wall_m_s, report)
                         }
-                        dr.control_rates.clear();
-                        settling = dr.strain - dr.last_adaptive_correction < ADAPTIVE_SETTLE_STRAIN;
-                    }
+                        _ => None,
+                    };
                     if at_transient_end {
-                        let why = if settling {
-                            Some(format!(
-                                "the wall speed was corrected {:.2} strain ago (needs {ADAPTIVE_SETTLE_STRAIN})",
-                                dr.strain - dr.last_adaptive_correction
-                            ))
-                        } else {
-                            transient_unfinished(&dr.probes, dr.transient_end)
-                        };
+                        let why =
+                            hold.or_else(|| transient_unfinished(&dr.probes, dr.transient_end));
                         let extend = why.is_some()
                             && dr.transient_end + TRANSIENT_EXTENSION <= max_t + 1e-12;
+                        if !extend {
+                            // The measurement's own samples are not steered on; a window
+                            // restart starts the judgement afresh.
+                            dr.control_rates.clear();
+                        }
                         let msg = match why {
                             Some(why) if extend => {
                                 dr.transient_end += TRANSIENT_EXTENSION;

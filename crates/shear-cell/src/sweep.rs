@@ -9,6 +9,7 @@
 //! share one folder.
 use crate::config::{load, FineConfig, ResolvedPoint};
 use crate::run::{run_point, PointControl, PointEvent, PointOutcome, PointRun, SweepRow};
+use crate::slip_control::ADAPTIVE_CONTROL_VERSION;
 use anyhow::{bail, Context, Result};
 use dem::output::{atomic_write, sha256_bytes};
 use std::path::{Path, PathBuf};
@@ -54,8 +55,19 @@ pub fn input_hash(cfg: &FineConfig, p: &ResolvedPoint) -> String {
     c.point.clear();
     c.target.clear();
     c.name.clear();
-    let v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p });
+    let mut v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p });
+    // The adaptive stage's version only where it steers, so that a change of its rules
+    // reruns those points alone.
+    if steers_adaptively(cfg, p) {
+        v["adaptive_control"] = ADAPTIVE_CONTROL_VERSION.into();
+    }
     sha256_bytes(v.to_string().as_bytes())
+}
+
+/// Whether the adaptive stage of the slip control steers this point (an (I, J) target in
+/// a config with `rate_control_adaptive`).
+pub fn steers_adaptively(cfg: &FineConfig, p: &ResolvedPoint) -> bool {
+    cfg.rate_control_adaptive && p.target_inertial_number.is_some()
 }
 
 fn csv_bytes<F: FnOnce(&mut csv::Writer<Vec<u8>>) -> Result<()>>(f: F) -> Result<Vec<u8>> {
@@ -304,6 +316,7 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         "code_version": CODE_VERSION,
         "engine_version": dem::CODE_VERSION,
         "model_version": MODEL_VERSION,
+        "adaptive_control_version": cfg.rate_control_adaptive.then_some(ADAPTIVE_CONTROL_VERSION),
         "config_file": config_path.display().to_string(),
         "config_sha256": sha256_bytes(text.as_bytes()),
         "preset": opts.preset,
@@ -351,5 +364,30 @@ mod tests {
         let on = hash_of(&CELL.replace("[fine]\n", "[fine]\nrate_control_adaptive = true\n"));
         assert_eq!(absent, off);
         assert_ne!(absent, on);
+    }
+
+    /// The adaptive stage's version is hashed into adaptive points only: any other point
+    /// keeps the hash it had before the key existed (its finished rows stay finished when
+    /// the stage's rules change).
+    #[test]
+    fn the_adaptive_control_version_enters_adaptive_points_hashes_only() {
+        let without_version = |text: &str| {
+            let cfg = crate::config::load(text, None).unwrap();
+            let p = cfg.resolve().unwrap();
+            let mut c = cfg.clone();
+            c.point.clear();
+            c.target.clear();
+            c.name.clear();
+            let v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p[0] });
+            sha256_bytes(v.to_string().as_bytes())
+        };
+        let on = CELL.replace("[fine]\n", "[fine]\nrate_control_adaptive = true\n");
+        assert_eq!(hash_of(CELL), without_version(CELL));
+        assert_ne!(hash_of(&on), without_version(&on));
+        // A physical point is not steered, adaptive config or not.
+        let physical = "[fine]\nrate_control_adaptive = true\nparticle_count = 300\n\n\
+                        [[fine.point]]\nid = \"q\"\neta_fl_pa_s = 0.1\nsigma_pa = 100.0\n\
+                        v_wall_m_s = 0.01\n";
+        assert_eq!(hash_of(physical), without_version(physical));
     }
 }
