@@ -135,8 +135,9 @@ kone = rows("fine_kone")
 if kone:
     L.append("## K = 1 with the slip control steering through the adaptive transient (same cell)\n")
     L.append("`validation/fine_kone.toml`: `rate_control_adaptive = true` (README, shear-cell: at the end of each 0.5")
-    L.append("transient window the wall speed is corrected when the bulk rate is more than 10 % off the target, at most")
-    L.append("once per unit of strain, and the transient does not end within one unit of strain of a correction);")
+    L.append("transient window the wall speed is corrected when the bulk rate is more than 10 % off the target and beyond")
+    L.append("its own noise (control version 2), at most once per unit of strain, and the transient does not end within")
+    L.append("one unit of strain of a correction);")
     L.append("cap 16. The J/I^2 = 10 point of the probe above, and the default sweep's J/I^2 = 100 family at K = 0.1 and 1.\n")
     L.append("| point | target K | K measured | I / target I | v_wall used (m/s) | mu_eff (walls) | mu_eff (bulk tensor) | phi | walls: tau, sigma imbalance | transient strain | windows | steady | Eq. 8 (paper) |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -162,13 +163,22 @@ if lowk:
         L.append(f"| {r['point_id']} | {kt:.0e} | {km:.3e} | {f(r,'inertial_number')/it:.3f} | {pm(r, 'mu_eff')} | "
                  f"{f(r,'mu_eff_bulk'):.4f} | {mu_eq8(km):.4f} | {pm(r, 'phi')} | {phi_eq9(km):.4f} | "
                  f"{f(r,'transient_strain_used'):.1f} | {r['measurement_windows']} | {r['steady']} | {f(r,'wall_s'):.0f} |")
-    # The spread between the ratios at one K (K = 1e-6, the one K run at all three).
-    st = [r for r in lowk if r["steady"] == "true" and r["point_id"].endswith("_km6")]
-    if qs and len(st) > 1:
-        m = [f(r, "mu_eff") for r in st]; ph = [f(r, "phi") for r in st]
+    # The spread between the ratios at each target K run at more than one ratio.
+    if qs:
         L.append("")
-        L.append(f"Spread between the ratios at K = 1e-6: mu_eff {min(m):.4f}-{max(m):.4f} ({100*(max(m)-min(m))/(sum(m)/len(m)):.1f} %), phi {min(ph):.4f}-{max(ph):.4f};")
+        for tag, label in (("_km6", "1e-6"), ("_km8", "1e-8")):
+            st = [r for r in lowk if r["steady"] == "true" and r["point_id"].endswith(tag)]
+            if len(st) > 1:
+                m = [f(r, "mu_eff") for r in st]; ph = [f(r, "phi") for r in st]
+                L.append(f"Spread between the {len(st)} ratios at K = {label}: mu_eff {min(m):.4f}-{max(m):.4f} "
+                         f"({100*(max(m)-min(m))/(sum(m)/len(m)):.1f} %), phi {min(ph):.4f}-{max(ph):.4f};")
         L.append(f"the dry quasi-static point (I = {f(qs,'inertial_number'):.4f}): mu_eff = {pm(qs, 'mu_eff')}, phi = {f(qs,'phi'):.4f}.")
+    # Points stopped part-way: a checkpoint and no row yet.
+    pdir = os.path.join(root, "fine_lowk", "all", "points")
+    waiting = sorted(d for d in os.listdir(pdir) if os.path.exists(os.path.join(pdir, d, "checkpoint.bin"))
+                     and not os.path.exists(os.path.join(pdir, d, "row.json"))) if os.path.isdir(pdir) else []
+    if waiting:
+        L.append(f"\nUnfinished (stopped part-way, checkpoint committed; `make validate` resumes): {', '.join(waiting)}.")
     L.append("")
 
 # Viscous limit: the points with a small Stokes number St = I^2 / J (fluid-dominated).

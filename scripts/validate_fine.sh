@@ -3,7 +3,8 @@
 # list is "-"), into results/validation/NAME/PRESET/, then gathers every row into
 # results/validation/NAME/summary.csv (one row per point and preset, with the preset name).
 # Usage: scripts/validate_fine.sh CONFIG NAME PRESET... ; THREADS (default 2).
-# Finished points are skipped on a rerun (shear-cell skips unchanged points).
+# Finished points are skipped on a rerun (shear-cell skips unchanged points). ASSEMBLE_ONLY=1
+# runs nothing and gathers the points finished so far (while others still run elsewhere).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=$here/target/release/shear-cell
@@ -14,6 +15,7 @@ mkdir -p "$out"
 for p in "$@"; do
   if [ "$p" = "-" ]; then dir=$out/all; args=(); else dir=$out/$p; args=(--preset "$p"); fi
   echo "== $name ${p}"
+  [ -n "${ASSEMBLE_ONLY:-}" ] && args+=(--assemble-only)
   "$bin" --threads "${THREADS:-2}" run --config "$here/$config" "${args[@]}" --out "$dir" --quiet
 done
 python3 - "$out" "$@" <<'PY'

@@ -34,6 +34,10 @@ enum Cmd {
         out: Option<PathBuf>,
         #[arg(long)]
         quiet: bool,
+        /// Run nothing: gather the points finished so far into sweep.csv (while a cluster
+        /// array still runs the rest).
+        #[arg(long, conflicts_with = "point")]
+        assemble_only: bool,
         /// Stop each point after N steps as if killed (restart tests).
         #[arg(long, hide = true)]
         stop_after_steps: Option<u64>,
@@ -82,6 +86,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             point,
             out,
             quiet,
+            assemble_only,
             stop_after_steps,
         } => {
             let text = std::fs::read_to_string(&config)?;
@@ -96,6 +101,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     quiet,
                     checkpoint_every_steps: None,
                     stop_after_steps,
+                    assemble_only,
                 },
             )?;
             if point.is_none() {

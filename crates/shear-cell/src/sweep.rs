@@ -24,6 +24,9 @@ pub struct SweepOptions {
     pub checkpoint_every_steps: Option<u64>,
     /// Stop after this many steps of a point, as if killed (restart tests).
     pub stop_after_steps: Option<u64>,
+    /// Run nothing: assemble sweep.csv from the points finished with their inputs so far
+    /// (to look at a sweep while a cluster array, or another machine, still runs the rest).
+    pub assemble_only: bool,
 }
 
 impl SweepOptions {
@@ -36,6 +39,7 @@ impl SweepOptions {
             quiet: true,
             checkpoint_every_steps: None,
             stop_after_steps: None,
+            assemble_only: false,
         }
     }
 }
@@ -152,6 +156,9 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
     let mut points = cfg.resolve()?;
     crate::cell::geometry(&cfg)?;
     if let Some(id) = &opts.point {
+        if opts.assemble_only {
+            bail!("--assemble-only gathers the whole sweep: it takes no --point (got {id})");
+        }
         points.retain(|p| &p.point_id == id);
         if points.is_empty() {
             bail!("--point {id}: no such point in the sweep (see `shear-cell plan`)");
@@ -161,7 +168,7 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
     std::fs::create_dir_all(out.join("points"))
         .with_context(|| format!("creating {}", out.display()))?;
     let sweep_start = Instant::now();
-    let todo: Vec<&ResolvedPoint> = points
+    let mut todo: Vec<&ResolvedPoint> = points
         .iter()
         .filter(|p| {
             read_row(&out.join("points").join(&p.point_id)).map(|r| r.input_sha256)
@@ -170,11 +177,19 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         .collect();
     if !opts.quiet {
         eprintln!(
-            "shear-cell: {} point(s), {} already done with the same inputs, {} to run",
+            "shear-cell: {} point(s), {} already done with the same inputs, {} {}",
             points.len(),
             points.len() - todo.len(),
-            todo.len()
+            todo.len(),
+            if opts.assemble_only {
+                "unfinished (not run: --assemble-only)"
+            } else {
+                "to run"
+            }
         );
+    }
+    if opts.assemble_only {
+        todo.clear();
     }
     // Progress: bars on a terminal (sweep and point, with ETA), a line every 10 s in logs.
     use std::io::IsTerminal;

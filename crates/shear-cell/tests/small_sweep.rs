@@ -130,6 +130,24 @@ fn small_sweep_columns_trends_and_skip() {
     // A rerun with nothing changed runs nothing and gives the same rows.
     let again = run_sweep(&cfg, &SweepOptions::quiet(&out)).unwrap();
     assert_eq!(again, rows);
+    // A point added to the config: --assemble-only gathers the two finished points and
+    // runs nothing (the new point has no folder, the sweep.csv still has two rows).
+    let more = format!(
+        "{SMALL}\n[[fine.target]]\nid = \"added\"\ninertial_number = 0.05\nviscous_number = 0.0\n"
+    );
+    std::fs::write(&cfg, more).unwrap();
+    let o = SweepOptions {
+        assemble_only: true,
+        ..SweepOptions::quiet(&out)
+    };
+    assert_eq!(run_sweep(&cfg, &o).unwrap(), rows);
+    assert!(!out.join("points/added/row.json").exists());
+    let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(
+        text.lines().count(),
+        3,
+        "a header and the two finished rows"
+    );
 }
 
 #[test]
