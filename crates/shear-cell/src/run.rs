@@ -7,8 +7,9 @@ use crate::measure::{
     walls_balanced, window_drift, Profile, Sample,
 };
 use crate::slip_control::{
-    adaptive_judgement, corrected_speed, settled, Judgement, ADAPTIVE_HORIZON_SAMPLES,
-    ADAPTIVE_RATE_TOLERANCE, ADAPTIVE_SETTLE_STRAIN, CONTROL_STRAIN,
+    adaptive_judgement, corrected_speed, settled, steers_adaptively, Judgement,
+    ADAPTIVE_HORIZON_SAMPLES, ADAPTIVE_RATE_TOLERANCE, ADAPTIVE_SETTLE_STRAIN,
+    CONTROL_SAMPLE_STRAIN, CONTROL_STRAIN,
 };
 use crate::transient::{transient_unfinished, Probe, PHI_PROBE_STRAIN, TRANSIENT_EXTENSION};
 use anyhow::{Context, Result};
@@ -211,37 +212,34 @@ fn steer_adaptively(
             "the wall speed was corrected {since:.2} strain ago (needs {ADAPTIVE_SETTLE_STRAIN})"
         ));
     }
-    match adaptive_judgement(dr.v_wall, nominal, target, &dr.control_rates) {
-        Judgement::Correct { v_wall, estimate } => {
-            report(PointEvent::Note(format!(
-                "strain {:.2}: bulk shear rate {}; v_wall {:.4e} -> {:.4e} m/s",
-                dr.strain,
-                estimate.relative_to(target),
-                dr.v_wall,
-                v_wall
-            )));
-            dr.v_wall = v_wall;
-            sim.groups[1].body.velocity = dem::Vec3::new(v_wall, 0.0, 0.0);
-            dr.last_adaptive_correction = dr.strain;
-            dr.control_rates.clear();
-            Some("the wall speed was corrected 0.00 strain ago".into())
-        }
-        judged => {
-            // Left alone: judged again a window later on more samples (at most the
-            // horizon's worth are kept).
-            let n = dr.control_rates.len();
-            dr.control_rates
-                .drain(..n.saturating_sub(ADAPTIVE_HORIZON_SAMPLES));
-            match judged {
-                Judgement::Uncertain(e) => Some(format!(
-                    "the bulk shear rate is {}: more than {:.0} % off but within its noise, \
-                     judged again on more samples",
-                    e.relative_to(target),
-                    100.0 * ADAPTIVE_RATE_TOLERANCE
-                )),
-                _ => None,
-            }
-        }
+    let judged = adaptive_judgement(dr.v_wall, nominal, target, &dr.control_rates);
+    if let Judgement::Correct { v_wall, estimate } = judged {
+        report(PointEvent::Note(format!(
+            "strain {:.2}: bulk shear rate {}; v_wall {:.4e} -> {:.4e} m/s",
+            dr.strain,
+            estimate.relative_to(target),
+            dr.v_wall,
+            v_wall
+        )));
+        dr.v_wall = v_wall;
+        sim.groups[1].body.velocity = dem::Vec3::new(v_wall, 0.0, 0.0);
+        dr.last_adaptive_correction = dr.strain;
+        dr.control_rates.clear();
+        return Some("the wall speed was corrected 0.00 strain ago".into());
+    }
+    // Left alone: judged again a window later on more samples (at most the horizon's worth
+    // are kept).
+    let n = dr.control_rates.len();
+    dr.control_rates
+        .drain(..n.saturating_sub(ADAPTIVE_HORIZON_SAMPLES));
+    match judged {
+        Judgement::Uncertain(e) => Some(format!(
+            "the bulk shear rate is {}: more than {:.0} % off but within its noise, judged \
+             again on more samples",
+            e.relative_to(target),
+            100.0 * ADAPTIVE_RATE_TOLERANCE
+        )),
+        _ => None,
     }
 }
 
@@ -333,7 +331,7 @@ pub fn run_point(
         .target_inertial_number
         .map(|i| i / (d * (cfg.density_kg_m3 / p.sigma_pa).sqrt()));
     // The target of the adaptive stage, when it is on.
-    let steer = target_rate.filter(|_| cfg.rate_control_adaptive);
+    let steer = target_rate.filter(|_| steers_adaptively(cfg, p));
     let total = |dr: &Driver| dr.transient_end + cfg.measure_strain;
     let sample_every = 1.0 / cfg.samples_per_strain as f64;
     let mut steps_this_run = 0u64;
@@ -432,7 +430,7 @@ pub fn run_point(
                     // Sample the bulk rate ten times per control window, skipping its first 20 %.
                     if dr.strain < cfg.transient_strain && dr.strain >= dr.next_control_sample {
                         dr.control_rates.push(bulk_shear_rate(&sim, 2.0 * d, d));
-                        dr.next_control_sample += 0.1 * CONTROL_STRAIN;
+                        dr.next_control_sample += CONTROL_SAMPLE_STRAIN;
                     }
                     if dr.strain >= dr.next_control && dr.strain < cfg.transient_strain {
                         let measured = dr.control_rates.iter().sum::<f64>()
@@ -473,7 +471,7 @@ pub fn run_point(
                         && dr.strain >= dr.next_control_sample
                     {
                         dr.control_rates.push(bulk_shear_rate(&sim, 2.0 * d, d));
-                        dr.next_control_sample = dr.strain + 0.1 * CONTROL_STRAIN;
+                        dr.next_control_sample = dr.strain + CONTROL_SAMPLE_STRAIN;
                     }
                     let at_transient_end = dr.samples.is_empty() && dr.strain >= dr.next_sample;
                     // Why the adaptive stage holds the transient, if it does.

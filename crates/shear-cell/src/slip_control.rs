@@ -41,9 +41,13 @@
 //! fall on the first step past them, so "1.0 strain since the correction" read
 //! 0.99999... and version 1 waited a further 0.5.
 
+use crate::config::{FineConfig, ResolvedPoint};
+use crate::measure::{block_stats, t975};
+
 /// Strain between two corrections of the nominal transient.
 pub const CONTROL_STRAIN: f64 = 0.1;
-use crate::measure::{block_stats, t975};
+/// Strain between two bulk-rate samples of the control (ten per CONTROL_STRAIN).
+pub const CONTROL_SAMPLE_STRAIN: f64 = 0.1 * CONTROL_STRAIN;
 /// Adaptive stage: a bulk rate within this fraction of the target is left alone (K then
 /// misses its target by at most ~10-20 %, a fraction of the sweep's half-decade spacing;
 /// the row records the K measured, which is what the fit uses).
@@ -68,6 +72,13 @@ pub const ADAPTIVE_MIN_BLOCKS: usize = 4;
 /// strain), so that a packing still dilating (at K ~ 1) is judged on its recent rate.
 pub const ADAPTIVE_HORIZON_SAMPLES: usize = 100;
 
+/// Whether the adaptive stage steers this point: an (I, J) target in a config with
+/// `rate_control_adaptive` (the driver's switch, and what decides whether the stage's
+/// version enters the point's input hash).
+pub fn steers_adaptively(cfg: &FineConfig, p: &ResolvedPoint) -> bool {
+    cfg.rate_control_adaptive && p.target_inertial_number.is_some()
+}
+
 /// The wall speed after one correction: v scaled by (target / measured)^0.7 (damped: the
 /// gap and the slip respond to the speed), by at most 2x either way per correction and to
 /// [0.5, 3] x the nominal speed in total (where the walls slip outright, at high I, a
@@ -87,7 +98,7 @@ pub struct RateEstimate {
 impl RateEstimate {
     /// "(0.86 +- 0.01) x the target over the last 0.50 strain", for the driver's notes.
     pub fn relative_to(&self, target: f64) -> String {
-        let strain = (self.blocks * ADAPTIVE_BLOCK_SAMPLES) as f64 * 0.1 * CONTROL_STRAIN;
+        let strain = (self.blocks * ADAPTIVE_BLOCK_SAMPLES) as f64 * CONTROL_SAMPLE_STRAIN;
         format!(
             "({:.2} +- {:.2}) x the target over the last {strain:.2} strain",
             self.rate / target,

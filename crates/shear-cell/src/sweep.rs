@@ -9,7 +9,7 @@
 //! share one folder.
 use crate::config::{load, FineConfig, ResolvedPoint};
 use crate::run::{run_point, PointControl, PointEvent, PointOutcome, PointRun, SweepRow};
-use crate::slip_control::ADAPTIVE_CONTROL_VERSION;
+use crate::slip_control::{steers_adaptively, ADAPTIVE_CONTROL_VERSION};
 use anyhow::{bail, Context, Result};
 use dem::output::{atomic_write, sha256_bytes};
 use std::path::{Path, PathBuf};
@@ -55,11 +55,7 @@ pub const MODEL_VERSION: u32 = 2;
 
 /// SHA-256 of everything that determines a point's result.
 pub fn input_hash(cfg: &FineConfig, p: &ResolvedPoint) -> String {
-    let mut c = cfg.clone();
-    c.point.clear();
-    c.target.clear();
-    c.name.clear();
-    let mut v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p });
+    let mut v = hashed_inputs(cfg, p);
     // The adaptive stage's version only where it steers, so that a change of its rules
     // reruns those points alone.
     if steers_adaptively(cfg, p) {
@@ -68,10 +64,14 @@ pub fn input_hash(cfg: &FineConfig, p: &ResolvedPoint) -> String {
     sha256_bytes(v.to_string().as_bytes())
 }
 
-/// Whether the adaptive stage of the slip control steers this point (an (I, J) target in
-/// a config with `rate_control_adaptive`).
-pub fn steers_adaptively(cfg: &FineConfig, p: &ResolvedPoint) -> bool {
-    cfg.rate_control_adaptive && p.target_inertial_number.is_some()
+/// The inputs every point's hash covers: versions, the cell (without the sweep's points and
+/// name) and the point.
+fn hashed_inputs(cfg: &FineConfig, p: &ResolvedPoint) -> serde_json::Value {
+    let mut c = cfg.clone();
+    c.point.clear();
+    c.target.clear();
+    c.name.clear();
+    serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p })
 }
 
 fn csv_bytes<F: FnOnce(&mut csv::Writer<Vec<u8>>) -> Result<()>>(f: F) -> Result<Vec<u8>> {
@@ -389,12 +389,7 @@ mod tests {
         let without_version = |text: &str| {
             let cfg = crate::config::load(text, None).unwrap();
             let p = cfg.resolve().unwrap();
-            let mut c = cfg.clone();
-            c.point.clear();
-            c.target.clear();
-            c.name.clear();
-            let v = serde_json::json!({ "code": CODE_VERSION, "model": MODEL_VERSION, "engine": dem::CODE_VERSION, "cell": c, "point": p[0] });
-            sha256_bytes(v.to_string().as_bytes())
+            sha256_bytes(hashed_inputs(&cfg, &p[0]).to_string().as_bytes())
         };
         let on = CELL.replace("[fine]\n", "[fine]\nrate_control_adaptive = true\n");
         assert_eq!(hash_of(CELL), without_version(CELL));
