@@ -156,6 +156,7 @@ pub fn bench_simulation(
             h_min_m: 0.1 * d,
             h_max_m: d,
             log_coefficient: LogCoefficient::PaperPlane,
+            max_shear_rate_1_s: None,
         });
     }
     sim.initialize();

@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 // v2: the simulation carries its overlap guard (max_overlap_fraction).
-const MAGIC: &str = "dem-checkpoint-v2";
+// v3: the lubrication law carries its shear-rate ceiling (max_shear_rate_1_s).
+const MAGIC: &str = "dem-checkpoint-v3";
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct StreamState {

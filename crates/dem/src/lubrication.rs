@@ -13,6 +13,16 @@
 //! Viscosities come from a [`ViscositySource`]: a constant (fine scale, eta_N = eta_T =
 //! eta_fl) or the GSR closure (coarse scale, Eqs. 12-13 at gamma_dot = |v_t| / h).
 //!
+//! Shear-rate ceiling (`max_shear_rate_1_s`, off unless set): the closure's viscosity grows
+//! with gamma_dot (its inertial term a rho d^2 gamma_dot), so the explicit limit below,
+//! evaluated at the fastest expected pair (impact speed / h_min), can sit 10-100x under the
+//! contact time step while the pairs of a slowly sheared packing run at a small fraction of
+//! that rate. With a ceiling the viscosity source is evaluated at min(gamma_dot, ceiling):
+//! the coefficients are then bounded by their value at the ceiling, so the limit evaluated
+//! there holds at any pair speed. Pairs faster than the ceiling get less viscous force than
+//! Eqs. 12-13 give: a model change, which is why it is a recorded lever with a measured
+//! share of pairs above it (compactor), never silent.
+//!
 //! Integration is explicit (velocity Verlet with the half-step velocity), exact to the
 //! formula at every step. It is stable while dt sum_j lambda_ij < 2 for every sphere, with
 //! lambda_ij = c_n (1/m_i + 1/m_j) + c_t (1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j); the scene
@@ -83,12 +93,32 @@ pub enum LogCoefficient {
     JeffreyOnishi,
 }
 
+/// How a scene sets the shear-rate ceiling (`[fluid] max_shear_rate_1_s`): a rate in 1/s,
+/// or `"contact_step"`, the highest ceiling at which the explicit lubrication limit is not
+/// below the contact time step (dt_safety x min(Rayleigh, Hertz), or `time.dt_s`), found on
+/// the initial packing ([`crate::timestep::shear_rate_ceiling_for_step`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, expecting = "a shear rate in 1/s (> 0) or \"contact_step\"")]
+pub enum ShearRateCeiling {
+    Rate(f64),
+    Rule(CeilingRule),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CeilingRule {
+    ContactStep,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LubricationLaw {
     pub viscosity: Viscosity,
     pub h_min_m: f64,
     pub h_max_m: f64,
     pub log_coefficient: LogCoefficient,
+    /// Shear rate above which the viscosity source is evaluated at this rate (None: no
+    /// ceiling). See the module notes.
+    pub max_shear_rate_1_s: Option<f64>,
 }
 
 /// Force on sphere i from lubrication, and its tangential part (for the torque).
@@ -120,8 +150,20 @@ impl LubricationLaw {
     #[inline(always)]
     pub fn coefficients(&self, gap: f64, r_eff: f64, log_c: f64, vt_mag: f64) -> (f64, f64) {
         let h = self.clamped_gap(gap);
-        let eta = self.viscosity.viscosities(vt_mag / h);
+        let eta = self
+            .viscosity
+            .viscosities(self.ceiled_shear_rate(vt_mag / h));
         self.coefficients_at(h, r_eff, log_c, (r_eff / h).ln(), eta)
+    }
+
+    /// The shear rate the viscosity source is evaluated at: gamma_dot, or the ceiling if
+    /// gamma_dot is above it.
+    #[inline(always)]
+    pub fn ceiled_shear_rate(&self, shear_rate_1_s: f64) -> f64 {
+        match self.max_shear_rate_1_s {
+            Some(c) => shear_rate_1_s.min(c),
+            None => shear_rate_1_s,
+        }
     }
 
     /// The gap the law uses: h clamped below at h_min.
@@ -194,6 +236,7 @@ mod tests {
             h_min_m: 1e-4,
             h_max_m: 1e-3,
             log_coefficient,
+            max_shear_rate_1_s: None,
         }
     }
 
@@ -215,5 +258,46 @@ mod tests {
         let f_touch = law.force(&n, -1e-6, &v, 5e-4, 8.0 / 15.0);
         let f_min = law.force(&n, 1e-4, &v, 5e-4, 8.0 / 15.0);
         assert_eq!(f_touch.force, f_min.force);
+    }
+
+    /// The ceiling: a pair sheared above it feels the viscosity at the ceiling (so its
+    /// coefficients, hence the explicit limit, are bounded), one below it is untouched, and
+    /// without a ceiling nothing changes.
+    #[test]
+    fn shear_rate_ceiling_bounds_the_closure_viscosity() {
+        let closure = gsr::Closure::new(
+            gsr::GsrParams::paper_table2(),
+            gsr::Coating {
+                eta_fl_pa_s: 0.24,
+                fine_diameter_m: 1.0e-3,
+                density_kg_m3: 2650.0,
+                solid_fraction: 0.55,
+            },
+        )
+        .unwrap();
+        let open = LubricationLaw {
+            viscosity: Viscosity::Closure(ClosureViscosity {
+                closure,
+                mapping: gsr::EtaMapping::default(),
+            }),
+            ..law(1.0, LogCoefficient::PaperPlane)
+        };
+        let ceiled = LubricationLaw {
+            max_shear_rate_1_s: Some(1e3),
+            ..open
+        };
+        let n = Vec3::z();
+        let gap = 2e-4;
+        let f = |law: &LubricationLaw, vt: f64| {
+            law.force(&n, gap, &Vec3::new(vt, 0.0, 0.01), 5e-4, 8.0 / 15.0)
+                .force
+        };
+        // vt / h = 100 1/s: below the ceiling, identical bits.
+        assert_eq!(f(&open, 0.02), f(&ceiled, 0.02));
+        // vt / h = 1e4 1/s: the ceiled law's coefficients are those at 1e3 1/s.
+        let (cn, ct) = open.coefficients(gap, 5e-4, 8.0 / 15.0, 1e3 * gap);
+        let expect = force_from(&n, 0.01, Vec3::new(2.0, 0.0, 0.0), cn, ct).force;
+        assert_eq!(f(&ceiled, 2.0), expect);
+        assert!(f(&open, 2.0).norm() > 2.0 * expect.norm());
     }
 }

@@ -369,7 +369,7 @@ impl LubricationLanes {
             self.r_eff[k] = r_eff;
             self.log_c[k] = law.log_coefficient(ri, rj);
             self.ratio[k] = r_eff / h;
-            self.shear_rate[k] = vt.norm() / h;
+            self.shear_rate[k] = law.ceiled_shear_rate(vt.norm() / h);
         }
         for r in &mut self.ratio[..len] {
             *r = r.ln();
@@ -693,6 +693,32 @@ fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>
 }
 
 impl PairCtx<'_> {
+    /// Centre distance, unit normal i -> j and contact-point relative velocity of a pair at
+    /// separation `dx` (|dx|^2 = `d2`): the scalar form of the lanes' `geometry`.
+    #[inline(always)]
+    fn relative_motion(&self, i: usize, j: usize, dx: Vec3, d2: f64) -> (f64, Vec3, Vec3) {
+        let (ri, rj) = (self.radius[i], self.radius[j]);
+        let d = d2.sqrt();
+        let n = dx * (1.0 / d);
+        let v_rel = self.vel[i] - self.vel[j] + (ri * self.omega[i] + rj * self.omega[j]).cross(&n);
+        (d, n, v_rel)
+    }
+
+    /// |v_t| / h of a pair within h_max (h clamped at h_min): the shear rate its viscosity
+    /// is evaluated at, before any ceiling. None beyond h_max or without lubrication.
+    pub fn lubrication_shear_rate(&self, i: usize, j: usize, shift: u8) -> Option<f64> {
+        let law = self.lubrication?;
+        let dx = self.pos[j] + self.shifts[shift as usize] - self.pos[i];
+        let d2 = dx.norm_squared();
+        let cut = self.radius[i] + self.radius[j] + law.h_max_m;
+        if d2 >= cut * cut {
+            return None;
+        }
+        let (d, n, v_rel) = self.relative_motion(i, j, dx, d2);
+        let (_, vt) = normal_and_tangential(&n, &v_rel);
+        Some(vt.norm() / law.clamped_gap(d - self.radius[i] - self.radius[j]))
+    }
+
     /// One pair's parts at the current state from history `xi` (advanced in place), pair by
     /// pair: for diagnostics (stress, force split). The same laws as the block kernel.
     pub fn parts<const LUB: bool>(
@@ -716,9 +742,7 @@ impl PairCtx<'_> {
             clear(xi);
             return None;
         }
-        let d = d2.sqrt();
-        let n = dx * (1.0 / d);
-        let v_rel = self.vel[i] - self.vel[j] + (ri * self.omega[i] + rj * self.omega[j]).cross(&n);
+        let (d, n, v_rel) = self.relative_motion(i, j, dx, d2);
         let contact = if d < rs {
             let c = ContactState {
                 n,

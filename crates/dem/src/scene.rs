@@ -5,12 +5,14 @@
 use crate::bodies::{Body, Load, Precession, RigidGroup};
 use crate::domain::Domain;
 use crate::error::{DemError, Result};
-use crate::lubrication::{ClosureViscosity, ConstantViscosity, LubricationLaw, Viscosity};
+use crate::lubrication::{
+    ClosureViscosity, ConstantViscosity, LubricationLaw, ShearRateCeiling, Viscosity,
+};
 use crate::material::{DampingModel, Material};
 use crate::packing::{random_packing_in, SizeDistribution};
 use crate::particles::{Particles, Sphere, FREE};
 use crate::simulation::Simulation;
-use crate::timestep::{limits, lubrication_step, TimeStepLimits};
+use crate::timestep::{limits, lubrication_step, shear_rate_ceiling_for_step, TimeStepLimits};
 use crate::walls::{Shape, Wall};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
@@ -77,6 +79,9 @@ pub struct FluidSpec {
     pub h_max_m: Option<f64>,
     #[serde(default)]
     pub log_coefficient: crate::lubrication::LogCoefficient,
+    /// Shear-rate ceiling of the viscosity source (none by default; `crate::lubrication`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_shear_rate_1_s: Option<crate::lubrication::ShearRateCeiling>,
 }
 
 fn default_materials() -> Vec<Material> {
@@ -377,12 +382,24 @@ impl Scene {
                 format!("must exceed h_min_m = {h_min}, got {h_max}"),
             ));
         }
+        let max_shear_rate_1_s = match f.max_shear_rate_1_s {
+            Some(ShearRateCeiling::Rate(c)) if !(c.is_finite() && c > 0.0) => {
+                return Err(DemError::invalid(
+                    "fluid.max_shear_rate_1_s",
+                    format!("must be a rate > 0 (1/s) or \"contact_step\", got {c}"),
+                ))
+            }
+            Some(ShearRateCeiling::Rate(c)) => Some(c),
+            // Set at build, once the packing and the contact time step are known.
+            Some(ShearRateCeiling::Rule(_)) | None => None,
+        };
         Ok(Some((
             LubricationLaw {
                 viscosity,
                 h_min_m: h_min,
                 h_max_m: h_max,
                 log_coefficient: f.log_coefficient,
+                max_shear_rate_1_s,
             },
             inputs,
         )))
@@ -774,7 +791,23 @@ impl Scene {
         // the initial forces do not depend on dt.
         sim.initialize();
         let mut lim = limits(&sim.particles, &sim.materials, &sim.pair_table, v_impact);
+        if matches!(
+            self.fluid.as_ref().and_then(|f| f.max_shear_rate_1_s),
+            Some(ShearRateCeiling::Rule(_))
+        ) {
+            // The ceiling that keeps the lubrication limit at the step the contacts set.
+            let target = t
+                .dt_s
+                .unwrap_or(t.dt_safety * lim.rayleigh_s.min(lim.hertz_s));
+            let ceiling = shear_rate_ceiling_for_step(&sim, v_impact, target);
+            if let Some(law) = sim.lubrication.as_mut() {
+                law.max_shear_rate_1_s = ceiling;
+            }
+            // The t = 0 forces again, under the ceiled law.
+            sim.initialize();
+        }
         lim.lubrication_s = lubrication_step(&sim, v_impact);
+        lim.shear_rate_ceiling_1_s = sim.lubrication.and_then(|l| l.max_shear_rate_1_s);
         let dt = match t.dt_s {
             Some(dt) => {
                 if !(dt.is_finite() && dt > 0.0) {
@@ -812,7 +845,7 @@ impl Scene {
                 });
             }
         }
-        sim.dt = dt;
+        sim.set_dt(dt);
         if let Some((a, b, ov)) = sim.max_pair_overlap() {
             if ov > c.max_initial_overlap_fraction {
                 return Err(DemError::InitialOverlap {

@@ -33,9 +33,14 @@ pub struct Simulation {
     /// Rigid group g (g >= 1 in `Particles::group`) is `groups[g - 1]`.
     pub groups: Vec<RigidGroup>,
     pub gravity: Vec3,
+    /// The time step; change it with [`Simulation::set_dt`], which keeps the clock going.
     pub dt: f64,
     pub step: u64,
     pub time: f64,
+    /// (step, time) at the last change of dt: time = origin time + (step - origin step) dt,
+    /// so a constant dt gives step x dt exactly (no summed rounding) and a change of dt
+    /// mid-run does not send the clock (and the walls' prescribed motions) back.
+    clock_origin: (u64, f64),
     pub neighbours: NeighbourSearch,
     /// The neighbour list and each pair's tangential history. Code that writes
     /// `pairs.hist` directly must call [`Simulation::histories_edited`] afterwards.
@@ -157,6 +162,7 @@ impl Simulation {
             dt,
             step: 0,
             time: 0.0,
+            clock_origin: (0, 0.0),
             neighbours: NeighbourSearch::new(skin, 0.0),
             pairs: PairList::default(),
             wall_hist: Vec::new(),
@@ -166,6 +172,15 @@ impl Simulation {
             initial_energy_j: 0.0,
             scratch: Scratch::default(),
         }
+    }
+
+    /// Change the time step from the current step on; the clock continues from now. (Until
+    /// stop 27 the time was step x dt, so lowering dt mid-run sent it back: the compactor's
+    /// model-4 curves of runs whose dt was lowered after the filling have time_s short by
+    /// the filling's steps x the dt difference.)
+    pub fn set_dt(&mut self, dt: f64) {
+        self.clock_origin = (self.step, self.time);
+        self.dt = dt;
     }
 
     /// Add lubrication (call before [`Simulation::initialize`]): the neighbour list then
@@ -327,7 +342,7 @@ impl Simulation {
             w.body.drift(dt);
         }
         self.step += 1;
-        self.time = self.step as f64 * dt;
+        self.time = self.clock_origin.1 + (self.step - self.clock_origin.0) as f64 * dt;
         if moved_too_far {
             self.rebuild_neighbours();
         }
@@ -663,7 +678,20 @@ impl Simulation {
     /// without advancing the history: (i, j, contact force on i, lubrication force on i).
     /// Lets a run report how much of the load the fluid carries (issue 6).
     pub fn pair_force_split(&self) -> Vec<(usize, usize, Vec3, Vec3)> {
-        let ctx = self.pair_ctx(0.0);
+        self.pair_force_split_under(self.lubrication)
+    }
+
+    /// [`Self::pair_force_split`] with `lubrication` in place of the scene's law (the same
+    /// pairs: the list covers the scene's h_max), e.g. the law without its shear-rate
+    /// ceiling, to measure what the ceiling changes.
+    pub fn pair_force_split_under(
+        &self,
+        lubrication: Option<LubricationLaw>,
+    ) -> Vec<(usize, usize, Vec3, Vec3)> {
+        let ctx = PairCtx {
+            lubrication,
+            ..self.pair_ctx(0.0)
+        };
         let zero = Vec3::zeros();
         let mut out = Vec::new();
         for i in 0..self.particles.len() {
@@ -678,6 +706,21 @@ impl Simulation {
         out
     }
 
+    /// The shear rate |v_t| / h (h clamped at h_min) of every listed pair within h_max, in
+    /// list order, before any ceiling (empty when dry): what the coating's viscosity is
+    /// evaluated at, so a run can report how many pairs a shear-rate ceiling touches.
+    pub fn lubrication_shear_rates(&self) -> Vec<f64> {
+        let ctx = self.pair_ctx(0.0);
+        let pl = &self.pairs;
+        (0..self.particles.len())
+            .flat_map(|i| {
+                pl.row(i).filter_map(move |q| {
+                    ctx.lubrication_shear_rate(i, pl.partner[q] as usize, pl.shift[q])
+                })
+            })
+            .collect()
+    }
+
     /// Force on i of listed pair q at the current state, without advancing the history
     /// (for stress measurements; contact + lubrication).
     pub fn pair_force_now(&self, i: usize, q: usize) -> Option<Vec3> {
@@ -689,7 +732,7 @@ impl Simulation {
     fn parts_now(&self, ctx: &PairCtx, i: usize, q: usize) -> Option<PairParts> {
         let pl = &self.pairs;
         let (j, shift, mut xi) = (pl.partner[q] as usize, pl.shift[q], pl.hist[q]);
-        if self.lubrication.is_some() {
+        if ctx.lubrication.is_some() {
             ctx.parts::<true>(i, j, q, shift, &mut xi)
         } else {
             ctx.parts::<false>(i, j, q, shift, &mut xi)

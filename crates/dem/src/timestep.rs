@@ -23,6 +23,10 @@ pub struct TimeStepLimits {
     /// Explicit lubrication limit ([`lubrication_step`]); infinite when dry.
     pub lubrication_s: f64,
     pub impact_speed_m_s: f64,
+    /// The lubrication's shear-rate ceiling the limit was evaluated under, if any
+    /// ([`shear_rate_ceiling_for_step`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shear_rate_ceiling_1_s: Option<f64>,
     /// The deepest overlap, over the diameter, of the collision the Hertz limit is
     /// evaluated at (two of the smallest spheres of one material, head-on at the impact
     /// speed), and that diameter; `None` without spheres. Under Hertz's law delta_max / d
@@ -115,6 +119,7 @@ pub fn limits(
         hertz_s,
         lubrication_s: f64::INFINITY,
         impact_speed_m_s: v,
+        shear_rate_ceiling_1_s: None,
         collision_overlap,
     }
 }
@@ -124,10 +129,19 @@ pub fn limits(
 /// lambda_ij = c_n (1/m_i + 1/m_j) + c_t (1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j).
 /// Closure viscosities are taken at gamma_dot = v / h_min. Infinite for a dry scene.
 pub fn lubrication_step(sim: &crate::simulation::Simulation, v: f64) -> f64 {
+    match sim.lubrication {
+        Some(law) => lubrication_step_of(sim, &law, v),
+        None => f64::INFINITY,
+    }
+}
+
+/// [`lubrication_step`] for the packing of `sim` under `law` instead of its own.
+fn lubrication_step_of(
+    sim: &crate::simulation::Simulation,
+    law: &crate::lubrication::LubricationLaw,
+    v: f64,
+) -> f64 {
     use crate::particles::FREE;
-    let Some(law) = sim.lubrication else {
-        return f64::INFINITY;
-    };
     let p = &sim.particles;
     let n = p.len();
     let inv = |i: usize| {
@@ -185,6 +199,49 @@ pub fn lubrication_step(sim: &crate::simulation::Simulation, v: f64) -> f64 {
     } else {
         f64::INFINITY
     }
+}
+
+/// The highest shear-rate ceiling ([`crate::lubrication::LubricationLaw::max_shear_rate_1_s`])
+/// at which the explicit lubrication limit of `sim`'s packing at speed `v` is at least `dt`,
+/// the law's own ceiling set aside: `None` when the law without a ceiling is already stable
+/// at `dt` (or there is no fluid), `Some(0.0)` when even the zero-rate viscosity is not
+/// (the caller must then lower dt to [`lubrication_step`] at that ceiling).
+///
+/// The limit falls monotonically as the ceiling rises (the closure's viscosities grow with
+/// the rate) and stops changing at v / h_min, the rate it is evaluated at; bisection on
+/// [0, v / h_min] keeps the lower end, where the limit is >= dt, to 1e-9 relative.
+pub fn shear_rate_ceiling_for_step(
+    sim: &crate::simulation::Simulation,
+    v: f64,
+    dt: f64,
+) -> Option<f64> {
+    let open = crate::lubrication::LubricationLaw {
+        max_shear_rate_1_s: None,
+        ..sim.lubrication?
+    };
+    if lubrication_step_of(sim, &open, v) >= dt {
+        return None;
+    }
+    let limit_at = |c: f64| {
+        let law = crate::lubrication::LubricationLaw {
+            max_shear_rate_1_s: Some(c),
+            ..open
+        };
+        lubrication_step_of(sim, &law, v)
+    };
+    let (mut lo, mut hi) = (0.0, v / open.h_min_m);
+    if limit_at(lo) < dt {
+        return Some(0.0);
+    }
+    while hi - lo > 1e-9 * hi {
+        let mid = 0.5 * (lo + hi);
+        if limit_at(mid) >= dt {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(lo)
 }
 
 #[cfg(test)]

@@ -107,6 +107,7 @@ fn sphere_sliding_along_wall_matches_formula() {
         h_min_m: 2e-4,
         h_max_m: 2e-3,
         log_coefficient: LogCoefficient::PaperPlane,
+        max_shear_rate_1_s: None,
     });
     sim.initialize();
     let f = sim.particles.force[0];
@@ -265,6 +266,7 @@ fn force_split_separates_contact_and_lubrication() {
         h_min_m: h_min,
         h_max_m: h_max,
         log_coefficient: LogCoefficient::PaperPlane,
+        max_shear_rate_1_s: None,
     });
     sim.initialize();
     let split = sim.pair_force_split();
