@@ -134,7 +134,7 @@ validate-fit: build ## closure-fit on the shear-cell validation sweeps (all free
 	  mv $$d/show.txt.part $$d/show.txt; done
 	python3 scripts/fine_validation_report.py $(VAL)
 
-validate-coarse: build ## Compactor sensitivity to the levers (each halved and doubled) and the eta mapping (~2 h) into results/validation/coarse_sensitivity/
+validate-coarse: build ## Compactor sensitivity to the levers (each halved and doubled) the eta mapping, the shear-rate ceiling and six fillings (~45 min on 2 cores) into results/validation/coarse_sensitivity/
 	scripts/validate_coarse.sh
 
 bench: build ## dem vs LIGGGHTS side by side + the issue-8 matrix on shared/bench (~6 min, +7 once for the polydisperse beds; writes results/bench/)

@@ -40,11 +40,13 @@ def mean(v):
 
 
 def steps(pv, curve):
-    """The fill's simulated time plus the compaction's (the curve's clock starts again after
-    the fill), over dt. A gyration speed-up shortens the compaction (and, with eta_fl /
-    speed-up, changes the fill), a time-step lever changes dt. dt is the run's final one
-    (the compactor may lower it once after the fill): approximate."""
-    return (pv["fill_time_s"] + curve[-1]["time_s"]) / pv["dt_s"]
+    """The run's steps: recorded in the provenance since stop 27; before, the curve's clock
+    (step x dt, from the start of the filling) over the one dt of a run that kept it (every
+    "contact_step" run here). (Until stop 27 this added the fill's time to the clock again
+    and read both at the final dt: wrong for the model-4 runs, whose dt was lowered.)"""
+    if "steps" in pv:
+        return pv["steps"]
+    return curve[-1]["time_s"] / pv["dt_s"]
 
 
 base = rows("base", "gnp_0.0")
@@ -73,6 +75,11 @@ for p in PRESETS:
         "mean_inertial_number": mean([x["inertial_number"] for x in r]),
         "mean_overlap_fraction": mean([x["mean_overlap_fraction"] for x in r]),
         "mean_lubrication_to_contact_force": mean([x["lubrication_to_contact_force"] for x in r]),
+        # The shear-rate ceiling (model 5): the compaction's ceiling, the mean share of
+        # lubricated pairs above it and what it changes in the pair forces (over contact).
+        "ceiling_1_s": (pv.get("lubrication_shear_rate_ceiling_1_s") or {}).get("compaction"),
+        "mean_pairs_above_ceiling": mean([x.get("shear_rate_ceiling_pair_fraction") for x in r]),
+        "mean_ceiling_force_change": mean([x.get("shear_rate_ceiling_force_change") for x in r]),
         "dt_s": pv["dt_s"],
         "final_time_s": r[-1]["time_s"],
         "steps_vs_base": steps(pv, r) / base_steps,
@@ -105,14 +112,37 @@ L.append("Command: `make validate` (scripts/validate_coarse.sh, config "
          "are as measured when each run was made (several sessions on a shared machine): compare "
          "steps / base; "
          f"binder gnp_0.0 (0.24 Pa s). Model version {model}.\n")
-L.append("| preset | final phi_coarse | diff vs base | final %Gmm | diff | slope %Gmm/decade (se) | mean I | mean overlap/d | lub/contact | dt s | steps / base | wall s |")
-L.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+def fmt(x, spec):
+    return "-" if x is None or x != x else format(x, spec)
+
+
+L.append("| preset | final phi_coarse | diff vs base | final %Gmm | diff | slope %Gmm/decade (se) | mean I | mean overlap/d | lub/contact | ceiling 1/s | pairs above | ceiling change/contact | dt s | steps / base | wall s |")
+L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 for t in table:
     L.append(f"| {t['preset']}{' (forced)' if t['forced'] else ''} | {t['final_phi_coarse']:.4f} | {t['d_final_phi_coarse']:+.4f} | "
              f"{t['final_gmm_percent']:.2f} | {t['d_final_gmm_percent']:+.2f} | {t['gmm_slope_percent_per_decade']:.2f} ({t['gmm_slope_stderr']:.2f}) | "
              f"{t['mean_inertial_number']:.2e} | {t['mean_overlap_fraction']:.2e} | {t['mean_lubrication_to_contact_force']:.2e} | "
+             f"{fmt(t['ceiling_1_s'], '.0f')} | {fmt(t['mean_pairs_above_ceiling'], '.2e')} | {fmt(t['mean_ceiling_force_change'], '.1e')} | "
              f"{t['dt_s']:.2e} | {t['steps_vs_base']:.2f} | {t['wall_s']:.0f} |")
 L.append("")
+# Filling-to-filling scatter: base and the seed_* presets, both binders.
+fillings = ["base"] + [p for p in PRESETS if p.startswith("seed_") and p not in [x.split()[0] for x in stale]]
+if len(fillings) > 1:
+    def sd(v):
+        m = sum(v) / len(v)
+        return (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5
+    per = {b: [rows(f, b)[-1]["phi_coarse"] for f in fillings] for b in ("gnp_0.0", "gnp_6.0")}
+    slopes = {b: [float(summary(f, b)["gmm_slope_percent_per_decade"]) for f in fillings] for b in ("gnp_0.0", "gnp_6.0")}
+    diffs = [a6 - a0 for a0, a6 in zip(per["gnp_0.0"], per["gnp_6.0"])]
+    sdiffs = [a6 - a0 for a0, a6 in zip(slopes["gnp_0.0"], slopes["gnp_6.0"])]
+    n = len(fillings)
+    L.append(f"Filling-to-filling scatter ({', '.join(fillings)}: the same mix and levers, other seeds): "
+             f"final phi_coarse of gnp_0.0 {', '.join(f'{x:.4f}' for x in per['gnp_0.0'])} (SD {sd(per['gnp_0.0']):.4f}), "
+             f"of gnp_6.0 {', '.join(f'{x:.4f}' for x in per['gnp_6.0'])} (SD {sd(per['gnp_6.0']):.4f}); "
+             f"slopes of gnp_0.0 {', '.join(f'{x:.2f}' for x in slopes['gnp_0.0'])} (SD {sd(slopes['gnp_0.0']):.2f}) %Gmm/decade. "
+             f"Binder effect per filling (gnp_6.0 - gnp_0.0): phi_coarse {', '.join(f'{x:+.4f}' for x in diffs)}, "
+             f"mean {sum(diffs) / n:+.4f} +- {sd(diffs) / n ** 0.5:.4f} (standard error); slope "
+             f"{', '.join(f'{x:+.2f}' for x in sdiffs)}, mean {sum(sdiffs) / n:+.2f} +- {sd(sdiffs) / n ** 0.5:.2f} %Gmm/decade.\n")
 if stale:
     L.append("Not compared, run under an older model version than base's (rerun them with "
              "`PRESETS=... make validate-coarse`): " + ", ".join(stale) + ".\n")
@@ -122,7 +152,7 @@ L.append(f"Binder effect (base, gnp_6.0 at 0.33 Pa s minus gnp_0.0 at 0.24 Pa s)
          f"lub/contact {binder['mean_lubrication_to_contact_force']:.2e}.")
 L.append("")
 L.append("Read: a lever whose |diff| is below the binder effect cannot mask it; one above it "
-         "would. The %Gmm column follows the issue's definition (FAM void-free, counted "
+         "would; a diff within the filling-to-filling SD is not resolved by one run. The %Gmm column follows the issue's definition (FAM void-free, counted "
          "with the coarse volume); above 100 it says the sphere skeleton is denser than the "
          "mix's FAM volume allows (README, compactor: %Gmm).")
 with open(os.path.join(out, "report.md.part"), "w") as f:

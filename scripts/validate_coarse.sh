@@ -9,7 +9,8 @@
 # (scripts/coarse_sensitivity_report.py). Finished binders are skipped on a rerun.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
-bin=$here/target/release/compactor
+# COMPACTOR: another binary (a copy, so that a rebuild cannot replace it under a long run).
+bin=${COMPACTOR:-$here/target/release/compactor}
 [ -x "$bin" ] || (cd "$here" && cargo build --release -p compactor)
 config=$here/validation/coarse_sensitivity.toml
 out=$here/results/validation/coarse_sensitivity
@@ -23,12 +24,15 @@ run() {
   echo "== coarse_sensitivity $p done"
 }
 export -f run; export bin config out
-# The longest first, so the other runs fill the second core beside it.
-presets=${PRESETS:-speedup_25 mapping_eq11 stiffness_5 stiffness_20 dt_safety_04 speedup_100}
-{ echo base; for p in $presets; do echo "$p --binder gnp_0.0"; done; } \
+# The longest first, so the other runs fill the second core beside it (ceiling_none, the
+# model-4 reference without the shear-rate ceiling, is 8x base's steps).
+presets=${PRESETS:-ceiling_none speedup_25 mapping_eq11 stiffness_5 stiffness_20 dt_safety_04 speedup_100 ceiling_half}
+# Run for both binders: base and its other fillings (the scatter the differences are read against).
+both=${BOTH:-base seed_2 seed_3 seed_4 seed_5 seed_6}
+{ for p in $presets; do echo "$p --binder gnp_0.0"; done; for p in $both; do echo "$p"; done; } \
   | xargs -P "${JOBS:-2}" -I{} bash -c 'run {}'
 # A one-binder run leaves the summary to `compactor summary` (as cluster tasks do).
 for p in $presets; do
   "$bin" summary --config "$config" --preset "$p" --out "$out/$p" >> "$out/$p.log" 2>&1
 done
-python3 "$here/scripts/coarse_sensitivity_report.py" "$out" base $presets
+python3 "$here/scripts/coarse_sensitivity_report.py" "$out" base $presets ${both#base}

@@ -86,6 +86,40 @@ pub struct Levers {
     /// Run outside the bounds (recorded).
     #[serde(default)]
     pub force: bool,
+    /// Shear-rate ceiling of the coating's viscosity (engine: `dem::lubrication`):
+    /// `"contact_step"` (default since model 5) sets it, on the loose column and again on
+    /// the settled specimen, to the highest rate at which the explicit lubrication limit is
+    /// not below the contact time step, so the time step is the contacts'; `"none"` evaluates
+    /// Eqs. 12-13 at every pair's own rate and lowers the time step to the lubrication limit
+    /// at the fill's impact speed (model 4, 4-15x more steps); a number is a fixed ceiling
+    /// in 1/s. The share of lubricated pairs sheared above it is measured every gyration
+    /// (`shear_rate_ceiling_pair_fraction`).
+    #[serde(default)]
+    pub lubrication_max_shear_rate_1_s: CeilingLever,
+}
+
+/// `coarse.levers.lubrication_max_shear_rate_1_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "\"contact_step\", \"none\" or a shear rate in 1/s (> 0)"
+)]
+pub enum CeilingLever {
+    Rate(f64),
+    Rule(CeilingChoice),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CeilingChoice {
+    ContactStep,
+    None,
+}
+
+impl Default for CeilingLever {
+    fn default() -> Self {
+        CeilingLever::Rule(CeilingChoice::ContactStep)
+    }
 }
 
 impl Default for Levers {
@@ -96,6 +130,7 @@ impl Default for Levers {
             max_overlap_fraction: overlap(),
             max_inertial_number: inertial(),
             force: false,
+            lubrication_max_shear_rate_1_s: CeilingLever::default(),
         }
     }
 }
@@ -347,6 +382,13 @@ impl CoarseConfig {
         }
         pos(l.max_overlap_fraction, "levers.max_overlap_fraction")?;
         pos(l.max_inertial_number, "levers.max_inertial_number")?;
+        if let CeilingLever::Rate(c) = l.lubrication_max_shear_rate_1_s {
+            if !(c.is_finite() && c > 0.0) {
+                bail!(
+                    "coarse.levers.lubrication_max_shear_rate_1_s must be \"contact_step\", \"none\" or a rate > 0 (1/s), got {c}"
+                );
+            }
+        }
         self.mix.validate()?;
         let dmax = self.mix.sieves_m[0];
         if self.mould_diameter_m < 4.0 * dmax {

@@ -18,4 +18,6 @@ pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 
 /// Version of what a binder's run computes; part of its input hash (bump it with any change
 /// of the numbers, as shear-cell's `MODEL_VERSION`).
-pub const MODEL_VERSION: u32 = 4;
+/// 5: the lubrication's shear-rate ceiling (`levers.lubrication_max_shear_rate_1_s`,
+/// default "contact_step"), so the time step is the contacts'.
+pub const MODEL_VERSION: u32 = 5;

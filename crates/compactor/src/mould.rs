@@ -4,7 +4,7 @@
 //! the pressure, a top plate (plane, -z) placed on the settled mix, both orbiting with the
 //! mould's axis once the gyration starts, and the coarse spheres inserted loose above the
 //! bottom plate inside the mould. The coating acts through the closure from the start.
-use crate::config::{Binder, CoarseConfig, Regime};
+use crate::config::{Binder, CeilingChoice, CeilingLever, CoarseConfig, Regime};
 use crate::mix::MixSummary;
 use anyhow::Result;
 use std::path::Path;
@@ -124,6 +124,7 @@ coating = {{ eta_fl_pa_s = {eta:e}, fine_diameter_m = {dfine:e}, density_kg_m3 =
 eta_mapping = "{mapping}"
 h_min_m = {hmin:e}
 h_max_m = {hmax:e}
+{ceiling}
 
 [[wall]]
 name = "mould"
@@ -175,6 +176,13 @@ material = "granite"
         mapping = serde_plain(&cfg.eta_mapping),
         hmin = mix.h_min_m,
         hmax = mix.h_max_m,
+        ceiling = match cfg.levers.lubrication_max_shear_rate_1_s {
+            CeilingLever::Rule(CeilingChoice::ContactStep) => {
+                "max_shear_rate_1_s = \"contact_step\"".to_string()
+            }
+            CeilingLever::Rule(CeilingChoice::None) => String::new(),
+            CeilingLever::Rate(c) => format!("max_shear_rate_1_s = {c:e}"),
+        },
         zc = 0.5 * g.length_m,
         r = g.radius_m,
         len = g.length_m,

@@ -109,8 +109,15 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
                     .lubrication_to_contact_force
                     .map(|x| format!("{x:.2e}"))
                     .unwrap_or_else(|| "-".into());
+                let capped = match (
+                    r.shear_rate_ceiling_pair_fraction,
+                    r.shear_rate_ceiling_force_change,
+                ) {
+                    (Some(f), Some(c)) => format!("{f:.2e} of pairs, force change/contact {c:.2e}"),
+                    _ => "-".into(),
+                };
                 eprintln!(
-                    "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa I {:.2e} overlap/d {:.2e} lub/contact {ratio} wall {:.0} s ETA {eta}",
+                    "  {} gyration {:>4}/{total}: %Gmm {:.2} phi_coarse {:.4} pressure {:.4e} Pa I {:.2e} overlap/d {:.2e} lub/contact {ratio} above ceiling {capped} wall {:.0} s ETA {eta}",
                     b.name, r.gyration, r.gmm_percent, r.phi_coarse, r.plate_pressure_pa, r.inertial_number, r.mean_overlap_fraction, r.wall_s
                 );
                 let l = &cfg.levers;
@@ -191,7 +198,13 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "particles": o.particles,
             "coarse_volume_m3": o.coarse_volume_m3,
             "dt_s": o.dt_s,
+            "fill_dt_s": o.fill_dt_s,
+            "steps": o.steps,
             "fill_time_s": o.fill_time_s,
+            "lubrication_shear_rate_ceiling_1_s": {
+                "filling": o.fill_shear_rate_ceiling_1_s,
+                "compaction": o.shear_rate_ceiling_1_s,
+            },
             "csv_sha256": sha256_bytes(&bytes),
             "input_sha256": input_sha256,
         });
@@ -245,6 +258,8 @@ fn regime_summary(rows: &[crate::run::GyrationRow]) -> serde_json::Value {
         "inertial_number_min_max": range(&|r| Some(r.inertial_number)),
         "mean_overlap_fraction_min_max": range(&|r| Some(r.mean_overlap_fraction)),
         "lubrication_to_contact_force_min_max": range(&|r| r.lubrication_to_contact_force),
+        "shear_rate_ceiling_pair_fraction_min_max": range(&|r| r.shear_rate_ceiling_pair_fraction),
+        "shear_rate_ceiling_force_change_min_max": range(&|r| r.shear_rate_ceiling_force_change),
         "plate_pressure_pa_min_max": range(&|r| Some(r.plate_pressure_pa)),
     })
 }

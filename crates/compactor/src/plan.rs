@@ -1,7 +1,7 @@
 //! `compactor plan`: the binder runs of a config with their size, time step and estimated
 //! cost (`table`), their names (`ids`, for `xargs -P`), or a Slurm job-array script
 //! (`slurm`, one task per binder and a final `compactor summary`).
-use crate::config::load_file;
+use crate::config::{load_file, CeilingChoice, CeilingLever};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
@@ -75,7 +75,17 @@ pub fn planned_runs(
         let (scene, _) = crate::mould::scene_text(cfg, &mix, b, &regime, &closure_abs)?;
         let (sim, _) = dem::scene::Scene::from_toml(&scene, &b.name)?.build()?;
         let compaction_s = (cfg.ramp_gyrations + cfg.gyrations as f64) * period;
-        let dt_compaction_s = SETTLED_DT_RATIO * sim.dt;
+        // With the "contact_step" ceiling the run lowers the ceiling on the settled specimen,
+        // not the time step, unless the fill's ceiling is already zero (the zero-rate
+        // viscosity binds; then it lowers the time step as without a ceiling).
+        let keeps_dt = cfg.levers.lubrication_max_shear_rate_1_s
+            == CeilingLever::Rule(CeilingChoice::ContactStep)
+            && sim.lubrication.and_then(|l| l.max_shear_rate_1_s) != Some(0.0);
+        let dt_compaction_s = if keeps_dt {
+            sim.dt
+        } else {
+            SETTLED_DT_RATIO * sim.dt
+        };
         out.push(PlannedRun {
             binder: b.name.clone(),
             eta_fl_pa_s: b.eta_fl_pa_s,
@@ -134,8 +144,9 @@ pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
             }
             println!(
                 "(filling taken as {FILL_ESTIMATE_S} s of simulated time at the fill's dt; the ramp and \
-                 the gyrations at {SETTLED_DT_RATIO} x it, the low end of the lowering to the settled \
-                 specimen's lubrication limit measured so far: the run sets its own)"
+                 the gyrations at the fill's dt when the lubrication's shear-rate ceiling keeps it \
+                 (\"contact_step\"), else at {SETTLED_DT_RATIO} x it, the low end of the lowering to \
+                 the settled specimen's lubrication limit measured so far: the run sets its own)"
             );
         }
         PlanFormat::Ids => unreachable!("answered above"),

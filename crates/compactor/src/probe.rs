@@ -67,12 +67,41 @@ pub fn lubrication_to_contact(sim: &Simulation) -> Option<f64> {
     (contact > 0.0).then(|| lubrication / contact)
 }
 
+/// What the lubrication's shear-rate ceiling changes now: the share of the lubricated pairs
+/// whose shear rate |v_t| / h is above it (they feel the viscosity at the ceiling, not at
+/// their own rate), and sum over pairs of |F_lub without ceiling - F_lub with it| over the
+/// sum of |contact force|. None without a ceiling, lubricated pairs or contacts. (Pairs
+/// only: the plates and the mould wall are left out.)
+pub fn ceiling_effect(sim: &Simulation) -> Option<(f64, f64)> {
+    let law = sim.lubrication?;
+    let ceiling = law.max_shear_rate_1_s?;
+    let rates = sim.lubrication_shear_rates();
+    let above = rates.iter().filter(|&&r| r > ceiling).count();
+    let with = sim.pair_force_split();
+    let without = sim.pair_force_split_under(Some(dem::lubrication::LubricationLaw {
+        max_shear_rate_1_s: None,
+        ..law
+    }));
+    let contact = sorted_sum(with.iter().map(|s| s.2.norm()).collect());
+    let change = sorted_sum(
+        with.iter()
+            .zip(&without)
+            .map(|(a, b)| (a.3 - b.3).norm())
+            .collect(),
+    );
+    (!rates.is_empty() && contact > 0.0)
+        .then(|| (above as f64 / rates.len() as f64, change / contact))
+}
+
 /// Accumulates the probes over one gyration (sampled at fixed steps), in sample order.
 #[derive(Debug, Clone, Default)]
 pub struct GyrationProbes {
     shear_rate_sum: f64,
     ratio_sum: f64,
     ratio_count: u32,
+    above_ceiling_sum: f64,
+    ceiling_change_sum: f64,
+    above_ceiling_count: u32,
     count: u32,
 }
 
@@ -83,7 +112,18 @@ impl GyrationProbes {
             self.ratio_sum += r;
             self.ratio_count += 1;
         }
+        if let Some((f, c)) = ceiling_effect(sim) {
+            self.above_ceiling_sum += f;
+            self.ceiling_change_sum += c;
+            self.above_ceiling_count += 1;
+        }
         self.count += 1;
+    }
+
+    /// Means over the samples of [`ceiling_effect`]'s two numbers.
+    pub fn ceiling_effect(&self) -> Option<(f64, f64)> {
+        let n = self.above_ceiling_count as f64;
+        (n > 0.0).then(|| (self.above_ceiling_sum / n, self.ceiling_change_sum / n))
     }
 
     /// Mean shear rate over the samples (1/s).

@@ -1,7 +1,7 @@
 //! One binder's compaction: fill, place the top plate, ramp the pressure, gyrate, and log
 //! one row per gyration (issue 6). Checkpointed at phase ends and after every gyration; the
 //! outputs are written atomically at the end.
-use crate::config::{Binder, CoarseConfig, Regime};
+use crate::config::{Binder, CeilingChoice, CeilingLever, CoarseConfig, Regime};
 use crate::mix::MixSummary;
 use crate::mould::scene_text;
 use crate::probe::sorted_sum;
@@ -43,6 +43,14 @@ pub struct GyrationRow {
     /// Sum of |lubrication| over sum of |contact| pair forces (mean of the samples); empty
     /// when no pair touched.
     pub lubrication_to_contact_force: Option<f64>,
+    /// Share of the lubricated pairs sheared above the viscosity's shear-rate ceiling (mean
+    /// of the samples); empty without a ceiling. (Default: curves of model 4 lack it.)
+    #[serde(default)]
+    pub shear_rate_ceiling_pair_fraction: Option<f64>,
+    /// What the ceiling changes: sum over pairs of |lubrication force without it - with it|
+    /// over the sum of |contact force| (mean of the samples); empty without a ceiling.
+    #[serde(default)]
+    pub shear_rate_ceiling_force_change: Option<f64>,
     pub wall_s: f64,
 }
 
@@ -60,7 +68,14 @@ pub struct Outcome {
     pub particles: usize,
     pub coarse_volume_m3: f64,
     pub fill_time_s: f64,
+    /// The filling's time step and the compaction's (they differ when the run lowered it).
+    pub fill_dt_s: f64,
     pub dt_s: f64,
+    /// Steps of the whole run.
+    pub steps: u64,
+    /// The lubrication's shear-rate ceiling during the filling and during the compaction.
+    pub fill_shear_rate_ceiling_1_s: Option<f64>,
+    pub shear_rate_ceiling_1_s: Option<f64>,
 }
 
 fn kinetic(sim: &Simulation) -> f64 {
@@ -117,6 +132,8 @@ struct Progress {
     /// Top of the settled mix (None: still filling).
     z_top: Option<f64>,
     fill_time_s: f64,
+    fill_dt_s: f64,
+    fill_shear_rate_ceiling_1_s: Option<f64>,
     ramped: bool,
     rows: Vec<GyrationRow>,
     series: Vec<(f64, String)>,
@@ -168,7 +185,12 @@ pub fn run_binder(
             let (sim, _) = sc
                 .build()
                 .with_context(|| format!("building the mould of binder {}", binder.name))?;
-            (sim, Progress::default())
+            let pr = Progress {
+                fill_dt_s: sim.dt,
+                fill_shear_rate_ceiling_1_s: sim.lubrication.and_then(|l| l.max_shear_rate_1_s),
+                ..Progress::default()
+            };
+            (sim, pr)
         }
     };
     let wall_s0 = pr.wall_s;
@@ -258,10 +280,28 @@ pub fn run_binder(
         pr.z_top = Some(z_top);
         // The explicit lubrication limit was evaluated on the loose column; the settled
         // specimen (and the top plate) put more lubricated neighbours on each sphere, so
-        // it is evaluated again here and the time step lowered if it must be (the run's
-        // dt is recorded; measured: without this a 70-sphere mould diverged in the ramp).
-        let settled_limit =
-            dem::timestep::lubrication_step(&sim, crate::mould::impact_speed(&geom));
+        // it is evaluated again here: with the "contact_step" ceiling, the ceiling is
+        // lowered to keep the time step; otherwise (or if even the zero-rate viscosity is
+        // too stiff) the time step is lowered (the run's dt and ceilings are recorded;
+        // measured: without this a 70-sphere mould diverged in the ramp).
+        let v = crate::mould::impact_speed(&geom);
+        if cfg.levers.lubrication_max_shear_rate_1_s
+            == CeilingLever::Rule(CeilingChoice::ContactStep)
+        {
+            let ceiling = dem::timestep::shear_rate_ceiling_for_step(&sim, v, sim.dt);
+            if let Some(law) = sim.lubrication.as_mut() {
+                law.max_shear_rate_1_s = ceiling;
+            }
+            if ctl.verbose {
+                eprintln!(
+                    "  {} lubrication shear-rate ceiling on the settled specimen: {} (filling: {})",
+                    binder.name,
+                    show_ceiling(ceiling),
+                    show_ceiling(pr.fill_shear_rate_ceiling_1_s)
+                );
+            }
+        }
+        let settled_limit = dem::timestep::lubrication_step(&sim, v);
         if settled_limit < sim.dt {
             if ctl.verbose {
                 eprintln!(
@@ -269,7 +309,7 @@ pub fn run_binder(
                     binder.name, sim.dt
                 );
             }
-            sim.dt = settled_limit;
+            sim.set_dt(settled_limit);
         }
         snapshot(&sim, 0, &mut pr.series)?;
         save(ctl, &sim, &mut pr, wall(&start))?;
@@ -337,6 +377,8 @@ pub fn run_binder(
             shear_rate_1_s: shear,
             inertial_number: crate::probe::inertial_number(shear, d_mean, density, pressure),
             lubrication_to_contact_force: probes.lubrication_to_contact(),
+            shear_rate_ceiling_pair_fraction: probes.ceiling_effect().map(|e| e.0),
+            shear_rate_ceiling_force_change: probes.ceiling_effect().map(|e| e.1),
             wall_s: wall(&start),
         };
         let every = cfg.snapshot_every_gyrations;
@@ -353,6 +395,14 @@ pub fn run_binder(
         particles: n,
         coarse_volume_m3: coarse_volume,
         fill_time_s: pr.fill_time_s,
+        fill_dt_s: pr.fill_dt_s,
         dt_s: sim.dt,
+        steps: sim.step,
+        fill_shear_rate_ceiling_1_s: pr.fill_shear_rate_ceiling_1_s,
+        shear_rate_ceiling_1_s: sim.lubrication.and_then(|l| l.max_shear_rate_1_s),
     })))
+}
+
+fn show_ceiling(c: Option<f64>) -> String {
+    c.map_or_else(|| "none needed".into(), |c| format!("{c:.3e} 1/s"))
 }

@@ -66,6 +66,8 @@ fn small_mould_compacts_under_its_pressure() {
         "shear_rate_1_s",
         "inertial_number",
         "lubrication_to_contact_force",
+        "shear_rate_ceiling_pair_fraction",
+        "shear_rate_ceiling_force_change",
     ] {
         assert!(header.contains(&c), "b240.csv lacks {c}");
     }
@@ -88,6 +90,19 @@ fn small_mould_compacts_under_its_pressure() {
         assert!(i > 0.3 * i_class && i < 1.5 * i_class, "I {i} vs {i_class}");
         let ratio = r[col("lubrication_to_contact_force")];
         assert!(ratio > 0.0 && ratio.is_finite(), "lub/contact {ratio}");
+        // The default "contact_step" shear-rate ceiling binds in this mould (the lubrication
+        // limit at the impact speed is below the contact step): a share of pairs in [0, 1]
+        // and a force change that is a part of the lubrication's own share.
+        let above = r[col("shear_rate_ceiling_pair_fraction")];
+        assert!(
+            (0.0..=1.0).contains(&above),
+            "pairs above the ceiling {above}"
+        );
+        let change = r[col("shear_rate_ceiling_force_change")];
+        assert!(
+            (0.0..=ratio).contains(&change),
+            "ceiling force change {change} vs lub/contact {ratio}"
+        );
     }
     let h: Vec<f64> = rows.iter().map(|r| r[col("height_m")]).collect();
     eprintln!("heights {h:?}");
@@ -117,6 +132,15 @@ fn small_mould_compacts_under_its_pressure() {
     ] {
         assert!(!prov[k].is_null(), "provenance lacks {k}");
     }
+    let ceilings = &prov["lubrication_shear_rate_ceiling_1_s"];
+    // null: no ceiling needed (the loose column of this mould is stable at the contact step
+    // without one); the settled specimen has more lubricated neighbours per sphere, so a
+    // lower ceiling, and here one at all.
+    let (fill, compaction) = (
+        ceilings["filling"].as_f64().unwrap_or(f64::INFINITY),
+        ceilings["compaction"].as_f64().unwrap(),
+    );
+    assert!(compaction > 0.0 && compaction <= fill, "{ceilings}");
     assert!(out.join("b240").join("scene.toml").exists());
     // snapshot_every_gyrations = 2: after filling, gyration 2 and the last (3).
     let vtk = out.join("b240").join("vtk");
