@@ -116,6 +116,13 @@ pub enum CeilingChoice {
     None,
 }
 
+impl CeilingLever {
+    /// The default rule: the ceiling follows the contact step (so the run keeps its dt).
+    pub fn follows_contact_step(&self) -> bool {
+        *self == CeilingLever::Rule(CeilingChoice::ContactStep)
+    }
+}
+
 impl Default for CeilingLever {
     fn default() -> Self {
         CeilingLever::Rule(CeilingChoice::ContactStep)

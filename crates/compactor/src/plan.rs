@@ -1,7 +1,7 @@
 //! `compactor plan`: the binder runs of a config with their size, time step and estimated
 //! cost (`table`), their names (`ids`, for `xargs -P`), or a Slurm job-array script
 //! (`slurm`, one task per binder and a final `compactor summary`).
-use crate::config::{load_file, CeilingChoice, CeilingLever};
+use crate::config::load_file;
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 
@@ -78,8 +78,10 @@ pub fn planned_runs(
         // With the "contact_step" ceiling the run lowers the ceiling on the settled specimen,
         // not the time step, unless the fill's ceiling is already zero (the zero-rate
         // viscosity binds; then it lowers the time step as without a ceiling).
-        let keeps_dt = cfg.levers.lubrication_max_shear_rate_1_s
-            == CeilingLever::Rule(CeilingChoice::ContactStep)
+        let keeps_dt = cfg
+            .levers
+            .lubrication_max_shear_rate_1_s
+            .follows_contact_step()
             && sim.lubrication.and_then(|l| l.max_shear_rate_1_s) != Some(0.0);
         let dt_compaction_s = if keeps_dt {
             sim.dt

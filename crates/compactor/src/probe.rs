@@ -59,10 +59,20 @@ pub fn overlaps(sim: &Simulation) -> (f64, f64) {
     (mean, 2.0 * n as f64 / r.len().max(1) as f64)
 }
 
+/// One pair-force split (`Simulation::pair_force_split`): (i, j, contact, lubrication).
+type Split = [(usize, usize, dem::Vec3, dem::Vec3)];
+
 /// Sum over pairs of |lubrication force| / sum of |contact force|; None without contacts.
 pub fn lubrication_to_contact(sim: &Simulation) -> Option<f64> {
-    let split = sim.pair_force_split();
-    let contact = sorted_sum(split.iter().map(|s| s.2.norm()).collect());
+    lubrication_to_contact_of(&sim.pair_force_split())
+}
+
+fn contact_sum(split: &Split) -> f64 {
+    sorted_sum(split.iter().map(|s| s.2.norm()).collect())
+}
+
+fn lubrication_to_contact_of(split: &Split) -> Option<f64> {
+    let contact = contact_sum(split);
     let lubrication = sorted_sum(split.iter().map(|s| s.3.norm()).collect());
     (contact > 0.0).then(|| lubrication / contact)
 }
@@ -72,17 +82,17 @@ pub fn lubrication_to_contact(sim: &Simulation) -> Option<f64> {
 /// their own rate), and sum over pairs of |F_lub without ceiling - F_lub with it| over the
 /// sum of |contact force|. None without a ceiling, lubricated pairs or contacts. (Pairs
 /// only: the plates and the mould wall are left out.)
-pub fn ceiling_effect(sim: &Simulation) -> Option<(f64, f64)> {
+/// `with` is the state's force split under the scene's law.
+fn ceiling_effect(sim: &Simulation, with: &Split) -> Option<(f64, f64)> {
     let law = sim.lubrication?;
     let ceiling = law.max_shear_rate_1_s?;
     let rates = sim.lubrication_shear_rates();
     let above = rates.iter().filter(|&&r| r > ceiling).count();
-    let with = sim.pair_force_split();
     let without = sim.pair_force_split_under(Some(dem::lubrication::LubricationLaw {
         max_shear_rate_1_s: None,
         ..law
     }));
-    let contact = sorted_sum(with.iter().map(|s| s.2.norm()).collect());
+    let contact = contact_sum(with);
     let change = sorted_sum(
         with.iter()
             .zip(&without)
@@ -108,11 +118,13 @@ pub struct GyrationProbes {
 impl GyrationProbes {
     pub fn sample(&mut self, sim: &Simulation) {
         self.shear_rate_sum += shear_rate(sim);
-        if let Some(r) = lubrication_to_contact(sim) {
+        // One split serves both probes (it is a pass over every listed pair).
+        let split = sim.pair_force_split();
+        if let Some(r) = lubrication_to_contact_of(&split) {
             self.ratio_sum += r;
             self.ratio_count += 1;
         }
-        if let Some((f, c)) = ceiling_effect(sim) {
+        if let Some((f, c)) = ceiling_effect(sim, &split) {
             self.above_ceiling_sum += f;
             self.ceiling_change_sum += c;
             self.above_ceiling_count += 1;

@@ -1,7 +1,7 @@
 //! One binder's compaction: fill, place the top plate, ramp the pressure, gyrate, and log
 //! one row per gyration (issue 6). Checkpointed at phase ends and after every gyration; the
 //! outputs are written atomically at the end.
-use crate::config::{Binder, CeilingChoice, CeilingLever, CoarseConfig, Regime};
+use crate::config::{Binder, CoarseConfig, Regime};
 use crate::mix::MixSummary;
 use crate::mould::scene_text;
 use crate::probe::sorted_sum;
@@ -285,8 +285,10 @@ pub fn run_binder(
         // too stiff) the time step is lowered (the run's dt and ceilings are recorded;
         // measured: without this a 70-sphere mould diverged in the ramp).
         let v = crate::mould::impact_speed(&geom);
-        if cfg.levers.lubrication_max_shear_rate_1_s
-            == CeilingLever::Rule(CeilingChoice::ContactStep)
+        if cfg
+            .levers
+            .lubrication_max_shear_rate_1_s
+            .follows_contact_step()
         {
             let ceiling = dem::timestep::shear_rate_ceiling_for_step(&sim, v, sim.dt);
             if let Some(law) = sim.lubrication.as_mut() {
@@ -364,6 +366,7 @@ pub fn run_binder(
         let gmm = mix.gmm_percent(phi);
         let (ov, z) = crate::probe::overlaps(&sim);
         let shear = probes.shear_rate_1_s();
+        let ceiling = probes.ceiling_effect();
         let row = GyrationRow {
             gyration: g,
             time_s: sim.time,
@@ -377,8 +380,8 @@ pub fn run_binder(
             shear_rate_1_s: shear,
             inertial_number: crate::probe::inertial_number(shear, d_mean, density, pressure),
             lubrication_to_contact_force: probes.lubrication_to_contact(),
-            shear_rate_ceiling_pair_fraction: probes.ceiling_effect().map(|e| e.0),
-            shear_rate_ceiling_force_change: probes.ceiling_effect().map(|e| e.1),
+            shear_rate_ceiling_pair_fraction: ceiling.map(|e| e.0),
+            shear_rate_ceiling_force_change: ceiling.map(|e| e.1),
             wall_s: wall(&start),
         };
         let every = cfg.snapshot_every_gyrations;

@@ -791,14 +791,14 @@ impl Scene {
         // the initial forces do not depend on dt.
         sim.initialize();
         let mut lim = limits(&sim.particles, &sim.materials, &sim.pair_table, v_impact);
+        // The safety factor resolves contacts.
+        let contact_step = t.dt_safety * lim.rayleigh_s.min(lim.hertz_s);
         if matches!(
             self.fluid.as_ref().and_then(|f| f.max_shear_rate_1_s),
             Some(ShearRateCeiling::Rule(_))
         ) {
             // The ceiling that keeps the lubrication limit at the step the contacts set.
-            let target = t
-                .dt_s
-                .unwrap_or(t.dt_safety * lim.rayleigh_s.min(lim.hertz_s));
+            let target = t.dt_s.unwrap_or(contact_step);
             let ceiling = shear_rate_ceiling_for_step(&sim, v_impact, target);
             if let Some(law) = sim.lubrication.as_mut() {
                 law.max_shear_rate_1_s = ceiling;
@@ -818,9 +818,8 @@ impl Scene {
                 }
                 dt
             }
-            // The safety factor resolves contacts; the lubrication bound is a hard
-            // stability limit and is used as it is.
-            None => (t.dt_safety * lim.rayleigh_s.min(lim.hertz_s)).min(lim.lubrication_s),
+            // The lubrication bound is a hard stability limit and is used as it is.
+            None => contact_step.min(lim.lubrication_s),
         };
         // Either way (dt_safety above 0.5 where the Hertz limit binds), not above the limit.
         if dt > lim.limit_s() {
