@@ -36,8 +36,20 @@ const NO_CONTACT: u8 = u8::MAX;
 /// 20,000 spheres) leave the cache: the sparse reads of the candidates' histories stalled
 /// (perf: 38 % of the pair walk). Prefetching 16 pairs ahead: +15-19 % on the lubricated
 /// bench (interleaved runs); the dry list's histories stay cached, prefetching them gained
-/// nothing measurable, nor did prefetching the partners' particle data or k_n.
+/// nothing measurable, nor did prefetching k_n (the partners' data: below).
 const PREFETCH_AHEAD: usize = 16;
+/// How far ahead in the list the partners' particle data is prefetched (see
+/// [`PartnerPrefetch`]).
+const PARTNER_AHEAD: usize = 16;
+/// Dry scenes from this many spheres on prefetch their partners' data (lubricated ones
+/// always do). The pair walk reaches a partner j > i some rows after its last use, and once
+/// the spheres' arrays outgrow L2 each partner costs a miss in the walk (its position), in
+/// the gather (velocities) and in the scatter (force, torque): at 320,000 spheres the scatter
+/// took 2.5x and the walk 1.7x their time per pair at 20,000 (perf, 1 thread). Measured
+/// on the AMD EPYC host (1 MiB L2; interleaved runs of `dem bench`, 4 rounds): +20 % at
+/// 80,000, +23 % at 320,000, -4.5 % at 20,000 (whose arrays are mostly cached, so the
+/// prefetches are only instructions), +3 % lubricated at 20,000.
+pub(crate) const PARTNER_PREFETCH_MIN_PARTICLES: usize = 40_000;
 
 /// One value per lane. A newtype only so the lane structs can derive `Default` (arrays
 /// longer than 32 do not); it reads and slices as the array.
@@ -117,6 +129,42 @@ pub(crate) struct PairCtx<'a> {
     /// The contact law when every pair has the same one (a single material): lanes then
     /// skip the per-pair constants.
     pub uniform_law: Option<ContactLaw>,
+    /// Prefetch each partner's data ahead of the walk (None: do not).
+    pub partner_prefetch: Option<PartnerPrefetch>,
+}
+
+/// Where the pair forces are summed, as addresses to prefetch (never read or written
+/// through): the force and torque arrays, indexed like the particles. Held as integers so
+/// that the context stays shareable between threads while those arrays are borrowed
+/// mutably by the scatter; a prefetch of any address cannot fault.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PartnerPrefetch {
+    pub force: usize,
+    pub torque: usize,
+}
+
+impl PartnerPrefetch {
+    pub fn of(force: &[Vec3], torque: &[Vec3]) -> Self {
+        PartnerPrefetch {
+            force: force.as_ptr() as usize,
+            torque: torque.as_ptr() as usize,
+        }
+    }
+
+    /// Ask the cache for everything the kernel will touch of particle j: what the walk
+    /// reads (position, radius), the gather (velocity, spin) and the scatter (force, torque).
+    #[inline(always)]
+    fn fetch(&self, ctx: &PairCtx, j: usize) {
+        if j < ctx.pos.len() {
+            prefetch(&ctx.pos[j]);
+            prefetch(&ctx.radius[j]);
+            prefetch(&ctx.vel[j]);
+            prefetch(&ctx.omega[j]);
+            let offset = j * std::mem::size_of::<Vec3>();
+            prefetch_address(self.force.wrapping_add(offset));
+            prefetch_address(self.torque.wrapping_add(offset));
+        }
+    }
 }
 
 #[inline(always)]
@@ -477,15 +525,20 @@ impl Histories for ReadHistories<'_> {
 /// Ask the cache for `x` ahead of its use (no effect on results; a no-op off x86-64).
 #[inline(always)]
 fn prefetch<T>(x: &T) {
+    prefetch_address(x as *const T as usize)
+}
+
+/// Ask the cache for the line at `address`, which need not be valid.
+#[inline(always)]
+fn prefetch_address(address: usize) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: a prefetch reads nothing into the program and cannot fault; `x` is a reference.
+    // SAFETY: a prefetch reads nothing into the program and cannot fault, whatever the
+    // address.
     unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-            x as *const T as *const i8,
-        )
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(address as *const i8)
     };
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = x;
+    let _ = address;
 }
 
 /// Evaluate the rows `rows` in list order and advance their histories. `owner[q]` is the
@@ -579,6 +632,9 @@ pub(crate) fn evaluate_walk<
     for WalkPair { i, q, j, shift } in walk {
         if LUB {
             hist.prefetch(q + PREFETCH_AHEAD);
+        }
+        if let (Some(pf), Some(&jn)) = (ctx.partner_prefetch, pl.partner.get(q + PARTNER_AHEAD)) {
+            pf.fetch(ctx, jn as usize);
         }
         let (pi, ri) = (ctx.pos[i], ctx.radius[i]);
         let dx = ctx.pos[j] + ctx.shifts[shift as usize] - pi;

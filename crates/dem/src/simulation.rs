@@ -14,7 +14,10 @@ use crate::hertz_mindlin::{elastic_energy, hertz_mindlin, ContactLaw, ContactSta
 use crate::lubrication::LubricationLaw;
 use crate::material::{DampingModel, Material, PairConstants};
 use crate::neighbour::{NeighbourSearch, PairList, CHUNK};
-use crate::pair_kernel::{clear, evaluate_rows, KernelLanes, PairCtx, PairParts};
+use crate::pair_kernel::{
+    clear, evaluate_rows, KernelLanes, PairCtx, PairParts, PartnerPrefetch,
+    PARTNER_PREFETCH_MIN_PARTICLES,
+};
 use crate::particles::{Particles, FREE};
 use crate::walls::{Placed, Wall};
 use crate::Vec3;
@@ -481,6 +484,7 @@ impl Simulation {
             dt,
             lubrication: self.lubrication,
             uniform_law: self.scratch.uniform_law,
+            partner_prefetch: None,
         }
     }
 
@@ -503,7 +507,11 @@ impl Simulation {
             _ if nblocks > 1 => Some(Blocks::new(&self.pairs, n, nblocks)),
             _ => None,
         };
-        let ctx = self.pair_ctx(dt);
+        let ctx = PairCtx {
+            partner_prefetch: (LUB || n >= PARTNER_PREFETCH_MIN_PARTICLES)
+                .then(|| PartnerPrefetch::of(&force, &torque)),
+            ..self.pair_ctx(dt)
+        };
         if let Some(blocks) = &mut blocks {
             blocks.assemble::<LUB>(
                 &ctx,
