@@ -20,4 +20,8 @@ pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 /// of the numbers, as shear-cell's `MODEL_VERSION`).
 /// 5: the lubrication's shear-rate ceiling (`levers.lubrication_max_shear_rate_1_s`,
 /// default "contact_step"), so the time step is the contacts'.
-pub const MODEL_VERSION: u32 = 5;
+/// 6: the mould's cylinder reaches below the bottom plate all round (`MouldGeometry::below_m`):
+/// in the 150 mm mould small spheres rolled out under the tilted wall's raised rim. The
+/// curves of moulds whose rim gap is below the smallest radius are unchanged (checked on the
+/// quick preset's and the sensitivity study's base runs).
+pub const MODEL_VERSION: u32 = 6;

@@ -15,8 +15,18 @@ const PHI_LOOSE: f64 = 0.2;
 #[derive(Debug, Clone)]
 pub struct MouldGeometry {
     pub radius_m: f64,
-    /// Length of the mould cylinder (from the bottom plate up).
+    /// Length of the mould cylinder from the bottom plate's centre up, along its axis.
     pub length_m: f64,
+    /// How far the cylinder reaches below the bottom plate's centre, along its axis (and
+    /// as far above `length_m`): R tan(angle) + the largest sieve. Tilted, the rim of a cylinder starting at the
+    /// plate's centre rises R sin(angle) above the plate on the side the axis leans away
+    /// from (1.6 mm for the 150 mm mould at 1.25 deg), and the engine's cylinder acts only
+    /// on spheres whose centre is within its length: spheres smaller than that gap rolled
+    /// out under the wall (model 6 fix; found in the first 150 mm run, where spheres of
+    /// 1.2-1.6 mm radius ended the filling outside the mould). The moulds of the tests,
+    /// the quick preset and the sensitivity study (R tan(angle) <= 0.55 mm, below their
+    /// smallest radius, 1.18 mm) never had a sphere centre there.
+    pub below_m: f64,
     /// The loose spheres are inserted inside the tilted mould's cylinder of this radius
     /// (a quarter of the largest sieve short of the wall), up to this height.
     pub insert_radius_m: f64,
@@ -43,6 +53,7 @@ pub fn geometry(cfg: &CoarseConfig, mix: &MixSummary) -> MouldGeometry {
     MouldGeometry {
         radius_m: r,
         length_m: 1.2 * height + 2.0 * dmax,
+        below_m: r * cfg.gyration_angle_rad().tan() + dmax,
         insert_radius_m: insert_radius,
         insert_height_m: height,
         count,
@@ -183,9 +194,12 @@ material = "granite"
             CeilingLever::Rule(CeilingChoice::None) => String::new(),
             CeilingLever::Rate(c) => format!("max_shear_rate_1_s = {c:e}"),
         },
+        // Extended at both ends about the same centre: a sphere the old cylinder reached
+        // sees the same arithmetic, so its numbers keep their bits (the top plate stays
+        // far below the upper end).
         zc = 0.5 * g.length_m,
         r = g.radius_m,
-        len = g.length_m,
+        len = g.length_m + 2.0 * g.below_m,
         tilt = tilt,
         top = top,
         count = g.count,
@@ -231,6 +245,61 @@ mastic_max_m = 0.3e-3
 name = "b240"
 eta_fl_pa_s = 0.24
 "#;
+
+    /// The mould's wall reaches below the bottom plate all round its rim, so that no sphere
+    /// on the plate can pass under it; checked on the built scene's walls for the default
+    /// 150 mm mould (whose rim gap, 1.6 mm, exceeds the smallest sphere radius) at the
+    /// default angle, the standard's internal 1.16 deg and 1.5 deg: a sphere resting on the plate against the wall, at
+    /// every azimuth, is touched by the wall.
+    #[test]
+    fn mould_wall_reaches_below_the_bottom_plate_all_round() {
+        for angle in ["1.16", "1.25", "1.5"] {
+            let text = CFG
+                .replace("mould_diameter_m = 0.04", "mould_diameter_m = 0.150")
+                .replace(
+                    "[coarse]\n",
+                    &format!("[coarse]\ngyration_angle_deg = {angle}\n"),
+                );
+            let (cfg, binders) = crate::config::load(&text, None).unwrap();
+            let mix = cfg.mix.summary().unwrap();
+            let g = geometry(&cfg, &mix);
+            let t = cfg.gyration_angle_rad();
+            assert!(
+                g.radius_m * t.tan() > 1.18e-3,
+                "the premise: a rim gap above r_min"
+            );
+            let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
+            let closure =
+                Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
+            let (scene, _) = scene_text(&cfg, &mix, &binders[0], &regime, &closure).unwrap();
+            let (sim, _) = dem::scene::Scene::from_toml(&scene, "test")
+                .unwrap()
+                .build()
+                .unwrap();
+            let mould = sim.walls[0].placed(0.0);
+            // The mould's frame: axis a, and e1, e2 across it (e1 in the tilt's plane).
+            let a = dem::Vec3::new(t.sin(), 0.0, t.cos());
+            let e1 = dem::Vec3::new(t.cos(), 0.0, -t.sin());
+            let e2 = dem::Vec3::new(0.0, 1.0, 0.0);
+            // The smallest sphere resting on the plate (centre at height r), half its radius
+            // into the wall, at every azimuth psi.
+            let r = 1.18e-3;
+            let rho = g.radius_m - 0.5 * r;
+            for k in 0..72 {
+                let psi = k as f64 * std::f64::consts::PI / 36.0;
+                let across = rho * (psi.cos() * e1 + psi.sin() * e2);
+                // Axial coordinate putting the centre at height r (negative where the
+                // rim rises above the plate).
+                let s = (r - across.z) / t.cos();
+                let x = s * a + across;
+                assert!((x.z - r).abs() < 1e-12);
+                assert!(
+                    mould.touch(&x, r).is_some(),
+                    "angle {angle} deg, azimuth {k} x 5 deg (axial {s:.2e} m): a sphere on the plate half its radius into the wall is not touched by it"
+                );
+            }
+        }
+    }
 
     /// The loose spheres are inserted inside the tilted mould (every centre within the
     /// insert radius of the tilted axis less its own radius) with the specimen's count, and
