@@ -7,13 +7,17 @@ summary.csv), and the measured regime (inertial number, overlap, lubrication/con
 ratio). Next to it, the binder effect: base's gnp_6.0 minus gnp_0.0 (Table 3's extremes).
 A preset run under another model version than base's (provenance `model_version`: the
 engine or the compactor changed its numbers since) is not compared; it is listed as
-stale, to be rerun. Usage: coarse_sensitivity_report.py OUT base PRESET... Writes
+stale, to be rerun. Presets named common_fill* hold gnp_6.0 alone, compacting gnp_0.0's
+filling of their seed: they are read as pairs with that seed's gnp_0.0 run (the binder's
+effect without the filling's scatter). Usage: coarse_sensitivity_report.py OUT base PRESET... Writes
 OUT/report.md and OUT/report.csv. Standard library only.
 """
 import csv, json, os, sys
 
 out = sys.argv[1]
-PRESETS = sys.argv[2:] or ["base"]
+# common_fill*: gnp_6.0 alone on gnp_0.0's filling (levers.filling_binder), read in pairs below.
+COMMON = [p for p in sys.argv[2:] if p.startswith("common_fill")]
+PRESETS = [p for p in sys.argv[2:] if p not in COMMON] or ["base"]
 
 
 def rows(preset, binder):
@@ -143,6 +147,42 @@ if len(fillings) > 1:
              f"Binder effect per filling (gnp_6.0 - gnp_0.0): phi_coarse {', '.join(f'{x:+.4f}' for x in diffs)}, "
              f"mean {sum(diffs) / n:+.4f} +- {sd(diffs) / n ** 0.5:.4f} (standard error); slope "
              f"{', '.join(f'{x:+.2f}' for x in sdiffs)}, mean {sum(sdiffs) / n:+.2f} +- {sd(sdiffs) / n ** 0.5:.2f} %Gmm/decade.\n")
+# The binder effect on one filling: gnp_6.0 compacting the specimen gnp_0.0 filled (same
+# seed), against gnp_0.0's own curve of that seed (the filling preset of that seed).
+by_seed = {prov(f, "gnp_0.0")["seed"]: f for f in fillings}
+pairs = []
+for p in COMMON:
+    pv = prov(p, "gnp_6.0")
+    if pv["model_version"] != model:
+        stale.append(f"{p} (model version {pv['model_version']})")
+        continue
+    if pv["seed"] not in by_seed:
+        raise SystemExit(f"{p}: no gnp_0.0 run of seed {pv['seed']} among {', '.join(fillings)}")
+    f = by_seed[pv["seed"]]
+    r0, r6 = rows(f, "gnp_0.0"), rows(p, "gnp_6.0")
+    pairs.append({
+        "preset": p, "seed": pv["seed"], "paired_with": f,
+        "d_phi": r6[-1]["phi_coarse"] - r0[-1]["phi_coarse"],
+        "d_slope": float(summary(p, "gnp_6.0")["gmm_slope_percent_per_decade"])
+        - float(summary(f, "gnp_0.0")["gmm_slope_percent_per_decade"]),
+        # At the first gyration: what the binder changed during the ramp and one gyration.
+        "d_phi_1": r6[0]["phi_coarse"] - r0[0]["phi_coarse"],
+    })
+if len(pairs) > 1:
+    def msd(v):
+        m = sum(v) / len(v)
+        return m, (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5 / len(v) ** 0.5
+    L.append("Binder effect on a common filling (gnp_6.0 compacting the specimen gnp_0.0 filled, "
+             "`levers.filling_binder`, minus gnp_0.0's own curve of the same seed):\n")
+    L.append("| preset | seed | paired with | d phi_coarse, gyration 1 | d final phi_coarse | d slope %Gmm/decade |")
+    L.append("|---|---|---|---|---|---|")
+    for q in pairs:
+        L.append(f"| {q['preset']} | {q['seed']} | {q['paired_with']} | {q['d_phi_1']:+.5f} | "
+                 f"{q['d_phi']:+.5f} | {q['d_slope']:+.3f} |")
+    (m1, e1), (mp, ep), (ms, es) = (msd([q[k] for q in pairs]) for k in ("d_phi_1", "d_phi", "d_slope"))
+    L.append(f"| mean +- standard error ({len(pairs)}) | | | {m1:+.5f} +- {e1:.5f} | "
+             f"{mp:+.5f} +- {ep:.5f} | {ms:+.3f} +- {es:.3f} |")
+    L.append("")
 if stale:
     L.append("Not compared, run under an older model version than base's (rerun them with "
              "`PRESETS=... make validate-coarse`): " + ", ".join(stale) + ".\n")

@@ -96,6 +96,13 @@ pub struct Levers {
     /// (`shear_rate_ceiling_pair_fraction`).
     #[serde(default)]
     pub lubrication_max_shear_rate_1_s: CeilingLever,
+    /// The binder whose coating acts during the filling (a `[[binder]]` name), for every
+    /// binder's run: each then compacts the same specimen, so that the difference between
+    /// two binders' curves is the binder's effect on the gyrations alone, without the
+    /// filling-to-filling scatter (which dominates single runs: README). Unset (default):
+    /// each binder fills its own specimen. The filling binder's own run is unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filling_binder: Option<String>,
 }
 
 /// `coarse.levers.lubrication_max_shear_rate_1_s`.
@@ -138,6 +145,7 @@ impl Default for Levers {
             max_inertial_number: inertial(),
             force: false,
             lubrication_max_shear_rate_1_s: CeilingLever::default(),
+            filling_binder: None,
         }
     }
 }

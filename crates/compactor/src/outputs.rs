@@ -63,9 +63,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         gsr::closure::Closure::new(closure.parameters, coating)
             .with_context(|| format!("binder {}: the closure refuses the coating", b.name))?;
     }
+    let filling = filling_binder(&cfg.levers, &binders)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     for b in chosen {
-        let inputs = serde_json::json!({
+        let mut inputs = serde_json::json!({
             "code": crate::CODE_VERSION,
             "model": crate::MODEL_VERSION,
             "engine": dem::CODE_VERSION,
@@ -73,6 +74,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "binder": b,
             "closure_sha256": closure.content_sha256,
         });
+        // Only when set, so that the runs without the lever keep their input hash.
+        if let Some(f) = filling {
+            inputs["filling_binder"] = serde_json::json!(f);
+        }
         let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
         let prov_path = out.join(format!("{}.provenance.json", b.name));
         if unchanged(
@@ -158,7 +163,17 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             snapshot_dir: vtk,
             verbose: !quiet,
         };
-        let o = match run_binder(&cfg, &mix, b, &regime, &closure_abs, &ctl, &mut report)? {
+        let fill = filling.unwrap_or(b);
+        let o = match run_binder(
+            &cfg,
+            &mix,
+            b,
+            fill,
+            &regime,
+            &closure_abs,
+            &ctl,
+            &mut report,
+        )? {
             crate::run::BinderRun::Done(o) => o,
             crate::run::BinderRun::Stopped => return Ok(false),
         };
@@ -179,6 +194,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "preset": preset,
             "seed": cfg.seed,
             "binder": b,
+            "filling_binder": fill,
             "closure_file": cfg.closure_file,
             "closure_file_sha256": sha256_file(&closure_path)?,
             "closure_content_sha256": closure.content_sha256,
@@ -221,6 +237,27 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         write_summary(&cfg, &binders, out, measured.as_ref())?;
     }
     Ok(true)
+}
+
+/// The binder named by `coarse.levers.filling_binder` (None when unset).
+fn filling_binder<'a>(
+    levers: &crate::config::Levers,
+    binders: &'a [crate::config::Binder],
+) -> Result<Option<&'a crate::config::Binder>> {
+    let Some(name) = &levers.filling_binder else {
+        return Ok(None);
+    };
+    match binders.iter().find(|b| &b.name == name) {
+        Some(b) => Ok(Some(b)),
+        None => bail!(
+            "coarse.levers.filling_binder = {name:?} names no [[binder]]; allowed: {}",
+            binders
+                .iter()
+                .map(|b| format!("{:?}", b.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
 }
 
 /// `compactor summary`: `DIR/summary.csv` and the figures from the curves already in `DIR`

@@ -161,10 +161,14 @@ fn save(ctl: &RunControl, sim: &Simulation, pr: &mut Progress, wall_s: f64) -> R
     Ok(())
 }
 
+/// `filling`: the binder whose coating acts during the filling (`binder` itself unless
+/// `coarse.levers.filling_binder` names another); `binder`'s coating from the top plate on.
+#[allow(clippy::too_many_arguments)]
 pub fn run_binder(
     cfg: &CoarseConfig,
     mix: &MixSummary,
     binder: &Binder,
+    filling: &Binder,
     regime: &Regime,
     closure_path: &Path,
     ctl: &RunControl,
@@ -173,6 +177,20 @@ pub fn run_binder(
     let start = Instant::now();
     let snapshot_dir = ctl.snapshot_dir.as_deref();
     let (scene, geom) = scene_text(cfg, mix, binder, regime, closure_path)?;
+    // The filling binder's mould differs from this binder's in the coating's viscosities
+    // only (the same seed, spheres, walls and h_max).
+    let build = |text: &str, name: &str| -> Result<Simulation> {
+        let sc = dem::scene::Scene::from_toml(text, &format!("mould of binder {name}"))?;
+        Ok(sc
+            .build()
+            .with_context(|| format!("building the mould of binder {name}"))?
+            .0)
+    };
+    let fill_scene = if filling.name == binder.name {
+        None
+    } else {
+        Some(scene_text(cfg, mix, filling, regime, closure_path)?.0)
+    };
     let resumed = ctl.checkpoint.as_ref().and_then(|path| {
         let c: Checkpoint = postcard::from_bytes(&std::fs::read(path).ok()?).ok()?;
         (c.input_sha256 == ctl.input_sha256).then_some(c)
@@ -180,11 +198,10 @@ pub fn run_binder(
     let (mut sim, mut pr) = match resumed {
         Some(c) => (c.sim, c.progress),
         None => {
-            let sc =
-                dem::scene::Scene::from_toml(&scene, &format!("mould of binder {}", binder.name))?;
-            let (sim, _) = sc
-                .build()
-                .with_context(|| format!("building the mould of binder {}", binder.name))?;
+            let sim = match &fill_scene {
+                Some(text) => build(text, &filling.name)?,
+                None => build(&scene, &binder.name)?,
+            };
             let pr = Progress {
                 fill_dt_s: sim.dt,
                 fill_shear_rate_ceiling_1_s: sim.lubrication.and_then(|l| l.max_shear_rate_1_s),
@@ -278,6 +295,26 @@ pub fn run_binder(
             normal: Vec3::new(0.0, 0.0, -1.0),
         };
         pr.z_top = Some(z_top);
+        // A common filling: from here on this binder's coating.
+        if fill_scene.is_some() {
+            let own = build(&scene, &binder.name)?.lubrication;
+            let same_range = own.map(|l| l.h_max_m) == sim.lubrication.map(|l| l.h_max_m);
+            if !same_range {
+                bail!(
+                    "binders {} and {} have coatings of different range h_max: one filling \
+                     cannot serve both (unset coarse.levers.filling_binder)",
+                    binder.name,
+                    filling.name
+                );
+            }
+            sim.lubrication = own;
+            if ctl.verbose {
+                eprintln!(
+                    "  {} filled with the coating of {} (coarse.levers.filling_binder); its own from here on",
+                    binder.name, filling.name
+                );
+            }
+        }
         // The explicit lubrication limit was evaluated on the loose column; the settled
         // specimen (and the top plate) put more lubricated neighbours on each sphere, so
         // it is evaluated again here: with the "contact_step" ceiling, the ceiling is

@@ -1,0 +1,113 @@
+//! `coarse.levers.filling_binder`: every binder compacts the specimen filled with one
+//! binder's coating. Checked on a small mould (~140 spheres, 1 gyration): the filling
+//! binder's own curve is bit for bit the one without the lever; another binder's filling
+//! ran under the filling binder's coating (its settling time is the filling binder's, not
+//! its own), and its curve is its own; a name that is
+//! no binder is refused, naming the field and the binders.
+use std::path::Path;
+
+fn config(closure: &Path) -> String {
+    format!(
+        r#"
+[coarse]
+closure_file = "{}"
+mould_diameter_m = 0.04
+specimen_mass_kg = 0.02
+gyrations = 1
+snapshot_every_gyrations = 0
+[coarse.mix]
+sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
+passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
+binder_mass_fraction = 0.055
+binder_density_kg_m3 = 1030.0
+aggregate_density_kg_m3 = 2650.0
+coarse_min_m = 2.36e-3
+mastic_max_m = 0.3e-3
+[coarse.preset.common]
+levers = {{ filling_binder = "b240" }}
+[coarse.preset.typo]
+levers = {{ filling_binder = "b999" }}
+# Ten times Table 3's heaviest binder, so that its coating's viscosities differ clearly.
+[[binder]]
+name = "b240"
+eta_fl_pa_s = 0.24
+[[binder]]
+name = "b3300"
+eta_fl_pa_s = 3.3
+"#,
+        closure.display()
+    )
+}
+
+fn opts(out: &Path, preset: Option<&str>) -> compactor::outputs::RunOptions {
+    compactor::outputs::RunOptions {
+        preset: preset.map(String::from),
+        out: out.to_path_buf(),
+        quiet: true,
+        ..Default::default()
+    }
+}
+
+/// The curve without its `wall_s` column (the only one that depends on the machine).
+fn curve(dir: &Path, binder: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join(format!("{binder}.csv"))).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = header.iter().position(|h| *h == "wall_s").unwrap();
+    lines
+        .map(|l| {
+            let mut v: Vec<&str> = l.split(',').collect();
+            v.remove(wall);
+            v.join(",")
+        })
+        .collect()
+}
+
+fn provenance(dir: &Path, binder: &str) -> serde_json::Value {
+    let path = dir.join(format!("{binder}.provenance.json"));
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn every_binder_compacts_the_filling_binders_specimen() {
+    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = tmp.path().join("pipeline.toml");
+    std::fs::write(&cfg, config(&closure)).unwrap();
+    let own = tmp.path().join("own");
+    let common = tmp.path().join("common");
+    assert!(compactor::outputs::run_all(&cfg, &opts(&own, None)).unwrap());
+    assert!(compactor::outputs::run_all(&cfg, &opts(&common, Some("common"))).unwrap());
+
+    // The filling binder's run does not change with the lever.
+    assert_eq!(curve(&common, "b240"), curve(&own, "b240"));
+    // The other binder filled under b240's coating: its settling time (at which the
+    // kinetic energy fell below the threshold) and its filling's shear-rate ceiling are
+    // b240's, where its own filling's settling time is not.
+    let (c240, c3300) = (provenance(&common, "b240"), provenance(&common, "b3300"));
+    let o3300 = provenance(&own, "b3300");
+    assert_eq!(c3300["fill_time_s"], c240["fill_time_s"]);
+    assert_ne!(
+        o3300["fill_time_s"], c240["fill_time_s"],
+        "b3300's own filling should settle at another time (the premise of the check above)"
+    );
+    let ceiling =
+        |p: &serde_json::Value| p["lubrication_shear_rate_ceiling_1_s"]["filling"].clone();
+    assert_eq!(ceiling(&c3300), ceiling(&c240));
+    assert_eq!(c3300["filling_binder"]["name"], "b240");
+    assert_eq!(c3300["levers"]["filling_binder"], "b240");
+    assert_eq!(o3300["filling_binder"]["name"], "b3300");
+    assert!(o3300["levers"].get("filling_binder").is_none());
+    // ... and compacted under its own: its curve is neither b240's nor its own filling's.
+    assert_ne!(curve(&common, "b3300"), curve(&common, "b240"));
+    assert_ne!(curve(&common, "b3300"), curve(&own, "b3300"));
+
+    let err = compactor::outputs::run_all(&cfg, &opts(&tmp.path().join("typo"), Some("typo")))
+        .unwrap_err();
+    let msg = format!("{err:#}");
+    assert!(
+        msg.contains("coarse.levers.filling_binder") && msg.contains("\"b240\", \"b3300\""),
+        "{msg}"
+    );
+    assert!(!tmp.path().join("typo").join("b240.csv").exists());
+}
