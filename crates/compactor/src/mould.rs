@@ -228,23 +228,37 @@ fn serde_plain(m: &gsr::EtaMapping) -> String {
 mod tests {
     use super::*;
 
-    const CFG: &str = r#"
+    const CFG_HEAD: &str = r#"
 [coarse]
 closure_file = "unused"
 mould_diameter_m = 0.04
 specimen_mass_kg = 0.025
-[coarse.mix]
-sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
-passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
-binder_mass_fraction = 0.055
-binder_density_kg_m3 = 1030.0
-aggregate_density_kg_m3 = 2650.0
-coarse_min_m = 2.36e-3
-mastic_max_m = 0.3e-3
-[[binder]]
-name = "b240"
-eta_fl_pa_s = 0.24
 "#;
+    const CFG_BINDER: &str = "[[binder]]\nname = \"b240\"\neta_fl_pa_s = 0.24\n";
+
+    /// The small mould's config (its mix shared with the tests/ of the small moulds).
+    fn cfg() -> String {
+        format!(
+            "{CFG_HEAD}{}{CFG_BINDER}",
+            include_str!("../tests/data/small_mould_mix.toml")
+        )
+    }
+
+    /// The config `text`, its mould's geometry and its scene built (first binder).
+    fn built(text: &str) -> (CoarseConfig, MouldGeometry, dem::simulation::Simulation) {
+        let (cfg, binders) = crate::config::load(text, None).unwrap();
+        let mix = cfg.mix.summary().unwrap();
+        let g = geometry(&cfg, &mix);
+        let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
+        let closure =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
+        let (scene, _) = scene_text(&cfg, &mix, &binders[0], &regime, &closure).unwrap();
+        let (sim, _) = dem::scene::Scene::from_toml(&scene, "test")
+            .unwrap()
+            .build()
+            .unwrap();
+        (cfg, g, sim)
+    }
 
     /// The mould's wall reaches below the bottom plate all round its rim, so that no sphere
     /// on the plate can pass under it; checked on the built scene's walls for the default
@@ -254,28 +268,18 @@ eta_fl_pa_s = 0.24
     #[test]
     fn mould_wall_reaches_below_the_bottom_plate_all_round() {
         for angle in ["1.16", "1.25", "1.5"] {
-            let text = CFG
+            let text = cfg()
                 .replace("mould_diameter_m = 0.04", "mould_diameter_m = 0.150")
                 .replace(
                     "[coarse]\n",
                     &format!("[coarse]\ngyration_angle_deg = {angle}\n"),
                 );
-            let (cfg, binders) = crate::config::load(&text, None).unwrap();
-            let mix = cfg.mix.summary().unwrap();
-            let g = geometry(&cfg, &mix);
+            let (cfg, g, sim) = built(&text);
             let t = cfg.gyration_angle_rad();
             assert!(
                 g.radius_m * t.tan() > 1.18e-3,
                 "the premise: a rim gap above r_min"
             );
-            let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
-            let closure =
-                Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
-            let (scene, _) = scene_text(&cfg, &mix, &binders[0], &regime, &closure).unwrap();
-            let (sim, _) = dem::scene::Scene::from_toml(&scene, "test")
-                .unwrap()
-                .build()
-                .unwrap();
             let mould = sim.walls[0].placed(0.0);
             // The mould's frame: axis a, and e1, e2 across it (e1 in the tilt's plane).
             let a = dem::Vec3::new(t.sin(), 0.0, t.cos());
@@ -306,17 +310,7 @@ eta_fl_pa_s = 0.24
     /// the column holds them at the loose fraction: checked on the built scene.
     #[test]
     fn loose_column_lies_inside_the_tilted_mould() {
-        let (cfg, binders) = crate::config::load(CFG, None).unwrap();
-        let mix = cfg.mix.summary().unwrap();
-        let g = geometry(&cfg, &mix);
-        let regime = cfg.regime(mix.coarse_mean_diameter_m).unwrap();
-        let closure =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
-        let (text, _) = scene_text(&cfg, &mix, &binders[0], &regime, &closure).unwrap();
-        let (sim, _) = dem::scene::Scene::from_toml(&text, "test")
-            .unwrap()
-            .build()
-            .unwrap();
+        let (cfg, g, sim) = built(&cfg());
         let p = &sim.particles;
         assert_eq!(p.len(), g.count);
         let t = cfg.gyration_angle_rad();

@@ -15,14 +15,7 @@ mould_diameter_m = 0.04
 specimen_mass_kg = 0.02
 gyrations = 1
 snapshot_every_gyrations = 0
-[coarse.mix]
-sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
-passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
-binder_mass_fraction = 0.055
-binder_density_kg_m3 = 1030.0
-aggregate_density_kg_m3 = 2650.0
-coarse_min_m = 2.36e-3
-mastic_max_m = 0.3e-3
+{mix}
 [coarse.preset.common]
 levers = {{ filling_binder = "b240" }}
 [coarse.preset.typo]
@@ -35,7 +28,8 @@ eta_fl_pa_s = 0.24
 name = "b3300"
 eta_fl_pa_s = 3.3
 "#,
-        closure.display()
+        closure.display(),
+        mix = include_str!("data/small_mould_mix.toml")
     )
 }
 

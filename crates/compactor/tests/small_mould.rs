@@ -15,19 +15,13 @@ specimen_mass_kg = 0.02
 gyrations = 3
 snapshot_every_gyrations = 2
 measured_curves_csv = "measured.csv"
-[coarse.mix]
-sieves_m = [4.75e-3, 2.36e-3, 1.18e-3, 0.6e-3, 0.3e-3, 0.15e-3, 0.075e-3]
-passing_percent = [100.0, 48.0, 35.0, 24.0, 13.0, 7.0, 4.5]
-binder_mass_fraction = 0.055
-binder_density_kg_m3 = 1030.0
-aggregate_density_kg_m3 = 2650.0
-coarse_min_m = 2.36e-3
-mastic_max_m = 0.3e-3
+{mix}
 [[binder]]
 name = "b240"
 eta_fl_pa_s = 0.24
 "#,
-        closure.display()
+        closure.display(),
+        mix = include_str!("data/small_mould_mix.toml")
     )
 }
 
