@@ -5,6 +5,7 @@ pub mod closure_range;
 pub mod config;
 pub mod curve;
 pub mod figure;
+pub mod filling;
 pub mod mix;
 pub mod mould;
 pub mod outputs;

@@ -162,6 +162,8 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             stop_after_gyrations: opts.stop_after_gyrations,
             snapshot_dir: vtk,
             verbose: !quiet,
+            // Shared by the binders of a common filling (beside the filling binder's run).
+            filling_file: filling.map(|f| out.join(&f.name).join("filling.bin")),
         };
         let fill = filling.unwrap_or(b);
         let o = match run_binder(
@@ -195,6 +197,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "seed": cfg.seed,
             "binder": b,
             "filling_binder": fill,
+            "filling": {
+                "key_sha256": o.filling_key_sha256,
+                "source": if o.filling_reused { "read from the filling file (same key: bit for bit the filling this run would simulate)" } else { "simulated" },
+            },
             "closure_file": cfg.closure_file,
             "closure_file_sha256": sha256_file(&closure_path)?,
             "closure_content_sha256": closure.content_sha256,

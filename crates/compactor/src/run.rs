@@ -8,8 +8,6 @@ use crate::probe::sorted_sum;
 use anyhow::{bail, Context, Result};
 use dem::bodies::{Load, Orbit, Precession};
 use dem::simulation::Simulation;
-use dem::walls::Shape;
-use dem::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -18,9 +16,6 @@ use std::time::Instant;
 const MOULD: usize = 0;
 const BOTTOM: usize = 1;
 const TOP: usize = 2;
-/// Filling runs at least this long, at most `FILL_MAX_S`.
-const FILL_MIN_S: f64 = 0.05;
-const FILL_MAX_S: f64 = 5.0;
 
 /// One row of `<binder>.csv`.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -76,13 +71,10 @@ pub struct Outcome {
     /// The lubrication's shear-rate ceiling during the filling and during the compaction.
     pub fill_shear_rate_ceiling_1_s: Option<f64>,
     pub shear_rate_ceiling_1_s: Option<f64>,
-}
-
-fn kinetic(sim: &Simulation) -> f64 {
-    let p = &sim.particles;
-    (0..p.len())
-        .map(|i| 0.5 * p.mass[i] * p.vel[i].norm_squared())
-        .sum()
+    /// The filling's key (`crate::filling::key`) and whether this run read it from
+    /// `RunControl::filling_file` rather than simulating it.
+    pub filling_key_sha256: String,
+    pub filling_reused: bool,
 }
 
 fn set_gyration(sim: &mut Simulation, tilt: f64, rate: f64, t0: f64) {
@@ -118,6 +110,9 @@ pub struct RunControl {
     pub snapshot_dir: Option<std::path::PathBuf>,
     /// Progress lines during the filling and the ramp (stderr).
     pub verbose: bool,
+    /// The settled specimen shared by binders that fill alike (None: each binder fills its
+    /// own): read if it holds this filling, written otherwise (`crate::filling`).
+    pub filling_file: Option<std::path::PathBuf>,
 }
 
 /// Outcome of [`run_binder`]: finished, or stopped on request (simulated kill).
@@ -145,16 +140,47 @@ struct Checkpoint {
     input_sha256: String,
     sim: Simulation,
     progress: Progress,
+    /// The filling was read from `RunControl::filling_file`.
+    filling_reused: bool,
+}
+
+/// A checkpoint written before `filling_reused` was recorded (stop 28's 150 mm run is one):
+/// still resumed, its filling simulated.
+#[derive(Deserialize)]
+struct CheckpointStop28 {
+    input_sha256: String,
+    sim: Simulation,
+    progress: Progress,
+}
+
+fn read_checkpoint(path: &Path) -> Option<Checkpoint> {
+    let bytes = std::fs::read(path).ok()?;
+    postcard::from_bytes(&bytes).ok().or_else(|| {
+        let c: CheckpointStop28 = postcard::from_bytes(&bytes).ok()?;
+        Some(Checkpoint {
+            input_sha256: c.input_sha256,
+            sim: c.sim,
+            progress: c.progress,
+            filling_reused: false,
+        })
+    })
 }
 
 /// Record the wall time so far in `pr` and write the checkpoint (if any).
-fn save(ctl: &RunControl, sim: &Simulation, pr: &mut Progress, wall_s: f64) -> Result<()> {
+fn save(
+    ctl: &RunControl,
+    sim: &Simulation,
+    pr: &mut Progress,
+    filling_reused: bool,
+    wall_s: f64,
+) -> Result<()> {
     pr.wall_s = wall_s;
     if let Some(path) = &ctl.checkpoint {
         let c = Checkpoint {
             input_sha256: ctl.input_sha256.clone(),
             sim: sim.clone(),
             progress: pr.clone(),
+            filling_reused,
         };
         dem::output::atomic_write(path, &postcard::to_stdvec(&c)?)?;
     }
@@ -191,10 +217,13 @@ pub fn run_binder(
     } else {
         Some(scene_text(cfg, mix, filling, regime, closure_path)?.0)
     };
-    let resumed = ctl.checkpoint.as_ref().and_then(|path| {
-        let c: Checkpoint = postcard::from_bytes(&std::fs::read(path).ok()?).ok()?;
-        (c.input_sha256 == ctl.input_sha256).then_some(c)
-    });
+    let fill_key = crate::filling::key(fill_scene.as_deref().unwrap_or(&scene), cfg);
+    let resumed = ctl
+        .checkpoint
+        .as_deref()
+        .and_then(read_checkpoint)
+        .filter(|c| c.input_sha256 == ctl.input_sha256);
+    let mut filling_reused = resumed.as_ref().is_some_and(|c| c.filling_reused);
     let (mut sim, mut pr) = match resumed {
         Some(c) => (c.sim, c.progress),
         None => {
@@ -245,55 +274,39 @@ pub fn run_binder(
         }
         Ok(())
     };
-    // 1. Filling under gravity in the tilted, still mould.
+    // 1. Filling under gravity in the tilted, still mould, and 2. the top plate on the mix;
+    // or the settled specimen of an earlier run that filled alike.
     if pr.z_top.is_none() {
-        let chunk = ((0.005 / sim.dt).ceil() as u64).max(1);
-        let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
-        loop {
-            for _ in 0..chunk {
-                sim.step()?;
+        let saved = ctl
+            .filling_file
+            .as_deref()
+            .and_then(|path| crate::filling::load(path, &fill_key).map(|s| (path, s)));
+        let z_top = match saved {
+            Some((path, (settled, z_top))) => {
+                sim = settled;
+                filling_reused = true;
+                if ctl.verbose {
+                    eprintln!(
+                        "  {} filling read from {} (settled after {:.3} s; filled alike, bit for bit)",
+                        binder.name,
+                        path.display(),
+                        sim.time
+                    );
+                }
+                z_top
             }
-            let ke = kinetic(&sim);
-            if sim.time >= FILL_MIN_S && ke < threshold {
-                break;
-            }
-            if ctl.verbose && sim.step % (20 * chunk) < chunk {
-                eprintln!(
-                    "  {} filling: t {:.3} s, kinetic energy {ke:.3e} J (settled below {threshold:.3e} J), wall {:.0} s",
-                    binder.name,
-                    sim.time,
+            None => {
+                let name = &binder.name;
+                let z_top = crate::filling::settle(&mut sim, cfg, TOP, name, ctl.verbose, &|| {
                     wall(&start)
-                );
+                })?;
+                if let Some(path) = &ctl.filling_file {
+                    crate::filling::save(path, &fill_key, &sim, z_top)?;
+                }
+                z_top
             }
-            if sim.time > FILL_MAX_S {
-                bail!(
-                    "binder {}: the mix did not settle within {FILL_MAX_S} s (kinetic energy \
-                     {:.3e} J, threshold {threshold:.3e} J = coarse.settle_energy_fraction x M g <d>)",
-                    binder.name,
-                    ke
-                );
-            }
-        }
-        pr.fill_time_s = sim.time;
-        if ctl.verbose {
-            eprintln!(
-                "  {} settled after {:.3} s ({} steps of {:.3e} s), wall {:.0} s",
-                binder.name,
-                sim.time,
-                sim.step,
-                sim.dt,
-                wall(&start)
-            );
-        }
-        // 2. The top plate on the mix.
-        let p = &sim.particles;
-        let z_top = (0..n)
-            .map(|i| p.pos[i].z + p.radius[i])
-            .fold(f64::MIN, f64::max);
-        sim.walls[TOP].shape = Shape::Plane {
-            point: Vec3::new(0.0, 0.0, z_top),
-            normal: Vec3::new(0.0, 0.0, -1.0),
         };
+        pr.fill_time_s = sim.time;
         pr.z_top = Some(z_top);
         // A common filling: from here on this binder's coating.
         if fill_scene.is_some() {
@@ -351,7 +364,7 @@ pub fn run_binder(
             sim.set_dt(settled_limit);
         }
         snapshot(&sim, 0, &mut pr.series)?;
-        save(ctl, &sim, &mut pr, wall(&start))?;
+        save(ctl, &sim, &mut pr, filling_reused, wall(&start))?;
     }
     let z_top = pr.z_top.expect("set after filling");
     let area = std::f64::consts::PI * geom.radius_m.powi(2);
@@ -374,7 +387,7 @@ pub fn run_binder(
         let t0 = sim.time;
         set_gyration(&mut sim, tilt, rate, t0);
         pr.ramped = true;
-        save(ctl, &sim, &mut pr, wall(&start))?;
+        save(ctl, &sim, &mut pr, filling_reused, wall(&start))?;
     }
     // 4. Gyrations.
     let first = pr.rows.len() as u32 + 1;
@@ -427,7 +440,7 @@ pub fn run_binder(
         }
         progress(&row);
         pr.rows.push(row);
-        save(ctl, &sim, &mut pr, wall(&start))?;
+        save(ctl, &sim, &mut pr, filling_reused, wall(&start))?;
     }
     Ok(BinderRun::Done(Box::new(Outcome {
         rows: pr.rows,
@@ -440,9 +453,73 @@ pub fn run_binder(
         steps: sim.step,
         fill_shear_rate_ceiling_1_s: pr.fill_shear_rate_ceiling_1_s,
         shear_rate_ceiling_1_s: sim.lubrication.and_then(|l| l.max_shear_rate_1_s),
+        filling_key_sha256: fill_key,
+        filling_reused,
     })))
 }
 
 fn show_ceiling(c: Option<f64>) -> String {
     c.map_or_else(|| "none needed".into(), |c| format!("{c:.3e} 1/s"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two spheres: enough of a simulation for the checkpoint's format.
+    fn sim() -> Simulation {
+        let text = "schema_version = 1\n[time]\nduration_s = 1.0e-5\ndt_s = 1.0e-8\n[domain]\n\
+                    lo_m = [-0.01, -0.01, -0.01]\nhi_m = [0.01, 0.01, 0.01]\n[[material]]\n\
+                    name = \"granite\"\n[[particle]]\npos_m = [-0.002, 0.0, 0.0]\nradius_m = 0.001\n\
+                    [[particle]]\npos_m = [0.002, 0.0, 0.0]\nradius_m = 0.001\n";
+        dem::scene::Scene::from_toml(text, "t")
+            .unwrap()
+            .build()
+            .unwrap()
+            .0
+    }
+
+    #[derive(Serialize)]
+    struct WrittenAtStop28 {
+        input_sha256: String,
+        sim: Simulation,
+        progress: Progress,
+    }
+
+    #[test]
+    fn a_checkpoint_of_stop_28_still_resumes_and_the_new_one_keeps_the_filling_source() {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("checkpoint.bin");
+        let progress = Progress {
+            z_top: Some(0.1),
+            ramped: true,
+            wall_s: 12.5,
+            ..Progress::default()
+        };
+        let old = WrittenAtStop28 {
+            input_sha256: "abc".into(),
+            sim: sim(),
+            progress: progress.clone(),
+        };
+        std::fs::write(&path, postcard::to_stdvec(&old).unwrap()).unwrap();
+        let c = read_checkpoint(&path).expect("stop 28's checkpoint reads");
+        assert_eq!(c.input_sha256, "abc");
+        assert_eq!(c.progress.z_top, Some(0.1));
+        assert_eq!(c.progress.wall_s, 12.5);
+        assert!(!c.filling_reused);
+        assert_eq!(c.sim.particles.len(), 2);
+
+        let ctl = RunControl {
+            checkpoint: Some(path.clone()),
+            input_sha256: "def".into(),
+            ..RunControl::default()
+        };
+        let mut pr = progress;
+        save(&ctl, &sim(), &mut pr, true, 20.0).unwrap();
+        let c = read_checkpoint(&path).unwrap();
+        assert_eq!((c.input_sha256.as_str(), c.filling_reused), ("def", true));
+        assert_eq!(c.progress.wall_s, 20.0);
+        std::fs::write(&path, b"not a checkpoint").unwrap();
+        assert!(read_checkpoint(&path).is_none());
+    }
 }

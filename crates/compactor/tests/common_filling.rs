@@ -2,7 +2,8 @@
 //! binder's coating. Checked on a small mould (~140 spheres, 1 gyration): the filling
 //! binder's own curve is bit for bit the one without the lever; another binder's filling
 //! ran under the filling binder's coating (its settling time is the filling binder's, not
-//! its own), and its curve is its own; a name that is
+//! its own), and its curve is its own; the filling is simulated once and read by the other
+//! binder, whose curve is then bit for bit the one it gives alone; a name that is
 //! no binder is refused, naming the field and the binders.
 use std::path::Path;
 
@@ -36,6 +37,7 @@ eta_fl_pa_s = 3.3
 fn opts(out: &Path, preset: Option<&str>) -> compactor::outputs::RunOptions {
     compactor::outputs::RunOptions {
         preset: preset.map(String::from),
+        binder: None,
         out: out.to_path_buf(),
         quiet: true,
         ..Default::default()
@@ -95,6 +97,30 @@ fn every_binder_compacts_the_filling_binders_specimen() {
     // ... and compacted under its own: its curve is neither b240's nor its own filling's.
     assert_ne!(curve(&common, "b3300"), curve(&common, "b240"));
     assert_ne!(curve(&common, "b3300"), curve(&own, "b3300"));
+
+    // The filling was simulated once, by b240, and read by b3300; b3300 alone (in a fresh
+    // folder, so it simulates the filling) gives the same curve.
+    let source = |p: &serde_json::Value| p["filling"]["source"].as_str().unwrap().to_string();
+    assert_eq!(source(&c240), "simulated");
+    assert!(
+        source(&c3300).starts_with("read from"),
+        "{}",
+        source(&c3300)
+    );
+    assert_eq!(
+        c3300["filling"]["key_sha256"],
+        c240["filling"]["key_sha256"]
+    );
+    assert!(common.join("b240").join("filling.bin").exists());
+    assert!(o3300.get("filling").is_some() && !own.join("b240").join("filling.bin").exists());
+    let alone = tmp.path().join("alone");
+    let only = compactor::outputs::RunOptions {
+        binder: Some("b3300".into()),
+        ..opts(&alone, Some("common"))
+    };
+    assert!(compactor::outputs::run_all(&cfg, &only).unwrap());
+    assert_eq!(source(&provenance(&alone, "b3300")), "simulated");
+    assert_eq!(curve(&alone, "b3300"), curve(&common, "b3300"));
 
     let err = compactor::outputs::run_all(&cfg, &opts(&tmp.path().join("typo"), Some("typo")))
         .unwrap_err();
