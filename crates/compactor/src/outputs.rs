@@ -105,7 +105,38 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         // Each regime warning is printed once per binder.
         let mut warned = [false; 3];
         let total = cfg.gyrations;
-        let mut report = |r: &crate::run::GyrationRow| {
+        let dir = out.join(&b.name);
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        // The rows so far, after every gyration (a 150 mm binder runs for hours): the final
+        // CSV's columns, with a provenance beside them; both go when the binder finishes.
+        let (partial, partial_prov) =
+            (dir.join("partial.csv"), dir.join("partial.provenance.json"));
+        let partial_meta = serde_json::json!({
+            "what": format!("the rows so far of binder {}'s run (running, or killed and to be resumed); {}.csv replaces them when it finishes", b.name, b.name),
+            "code_version": crate::CODE_VERSION,
+            "model_version": crate::MODEL_VERSION,
+            "config_file": config.display().to_string(),
+            "config_sha256": sha256_bytes(text.as_bytes()),
+            "preset": preset,
+            "seed": cfg.seed,
+            "binder": b,
+            "filling_binder": filling.unwrap_or(b),
+            "levers": cfg.levers,
+            "closure_content_sha256": closure.content_sha256,
+            "input_sha256": input_sha256,
+        });
+        let mut meta_written = false;
+        let mut report = |rows: &[crate::run::GyrationRow]| -> Result<()> {
+            let r = rows.last().expect("called after a gyration");
+            // Once per invocation (a resumed run may come from another config path).
+            if !meta_written {
+                atomic_write(
+                    &partial_prov,
+                    serde_json::to_string_pretty(&partial_meta)?.as_bytes(),
+                )?;
+                meta_written = true;
+            }
+            atomic_write(&partial, &rows_csv(rows)?)?;
             if !quiet {
                 let eta = last_wall
                     .map(|w| format!("{:.0} s", (r.wall_s - w) * (total - r.gyration) as f64))
@@ -152,10 +183,9 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
                 });
             }
             last_wall = Some(r.wall_s);
+            Ok(())
         };
-        let vtk = (cfg.snapshot_every_gyrations > 0).then(|| out.join(&b.name).join("vtk"));
-        let dir = out.join(&b.name);
-        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let vtk = (cfg.snapshot_every_gyrations > 0).then(|| dir.join("vtk"));
         let ctl = crate::run::RunControl {
             checkpoint: Some(dir.join("checkpoint.bin")),
             input_sha256: input_sha256.clone(),
@@ -179,11 +209,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             crate::run::BinderRun::Done(o) => o,
             crate::run::BinderRun::Stopped => return Ok(false),
         };
-        let mut w = csv::Writer::from_writer(Vec::new());
-        for r in &o.rows {
-            w.serialize(r)?;
-        }
-        let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+        let bytes = rows_csv(&o.rows)?;
         atomic_write(&dir.join("scene.toml"), o.scene.as_bytes())?;
         let csv_path = out.join(format!("{}.csv", b.name));
         atomic_write(&csv_path, &bytes)?;
@@ -231,8 +257,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "input_sha256": input_sha256,
         });
         atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
-        // Finished: the checkpoint is no longer needed.
-        let _ = std::fs::remove_file(dir.join("checkpoint.bin"));
+        // Finished: the checkpoint and the rows so far are no longer needed.
+        for f in [dir.join("checkpoint.bin"), partial, partial_prov] {
+            let _ = std::fs::remove_file(f);
+        }
         if !quiet {
             eprintln!("binder {}: {}", b.name, csv_path.display());
         }
@@ -243,6 +271,15 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         write_summary(&cfg, &binders, out, measured.as_ref())?;
     }
     Ok(true)
+}
+
+/// A binder's rows as its CSV.
+fn rows_csv(rows: &[crate::run::GyrationRow]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r)?;
+    }
+    w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
 /// The binder named by `coarse.levers.filling_binder` (None when unset).

@@ -198,7 +198,7 @@ pub fn run_binder(
     regime: &Regime,
     closure_path: &Path,
     ctl: &RunControl,
-    progress: &mut dyn FnMut(&GyrationRow),
+    progress: &mut dyn FnMut(&[GyrationRow]) -> Result<()>,
 ) -> Result<BinderRun> {
     let start = Instant::now();
     let snapshot_dir = ctl.snapshot_dir.as_deref();
@@ -438,9 +438,10 @@ pub fn run_binder(
         if every > 0 && (g % every == 0 || g == cfg.gyrations) {
             snapshot(&sim, g, &mut pr.series)?;
         }
-        progress(&row);
         pr.rows.push(row);
         save(ctl, &sim, &mut pr, filling_reused, wall(&start))?;
+        // After the checkpoint, so that what `progress` records never runs ahead of it.
+        progress(&pr.rows)?;
     }
     Ok(BinderRun::Done(Box::new(Outcome {
         rows: pr.rows,

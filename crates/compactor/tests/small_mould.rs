@@ -2,7 +2,8 @@
 //! mm in a 40 mm mould, 3 gyrations with the paper's closure: the plate pressure holds its
 //! set value within 2 % averaged over each gyration, the specimen height does not grow, the
 //! columns and the provenance are there, a rerun with nothing changed is skipped, and a run
-//! killed after a gyration resumes from its checkpoint to the same curve.
+//! killed after a gyration resumes from its checkpoint to the same curve (its rows so far in
+//! `partial.csv` meanwhile).
 use std::path::Path;
 
 fn config(closure: &Path) -> String {
@@ -175,7 +176,26 @@ fn small_mould_compacts_under_its_pressure() {
     assert!(!compactor::outputs::run_all(&cfg, &opts(&out2, Some(1))).unwrap());
     assert!(out2.join("b240").join("checkpoint.bin").exists());
     assert!(!out2.join("b240.csv").exists(), "nothing half-written");
+    // The rows so far: the first gyration's, with their provenance.
+    let partial = out2.join("b240").join("partial.csv");
+    let partial_rows = std::fs::read_to_string(&partial).unwrap();
+    assert_eq!(partial_rows.lines().count(), 2, "{partial_rows}");
+    let meta: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out2.join("b240").join("partial.provenance.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(meta["input_sha256"].is_string() && meta["config_sha256"].is_string());
     assert!(compactor::outputs::run_all(&cfg, &opts(&out2, None)).unwrap());
+    let full = std::fs::read_to_string(out2.join("b240.csv")).unwrap();
+    assert_eq!(
+        partial_rows.lines().take(2).collect::<Vec<_>>(),
+        full.lines().take(2).collect::<Vec<_>>(),
+        "the rows so far are the final curve's first rows"
+    );
+    assert!(
+        !partial.exists(),
+        "the rows so far go when the binder finishes"
+    );
     let strip = |t: String| -> Vec<String> {
         t.lines()
             .map(|l| l.rsplit_once(',').unwrap().0.to_string())
