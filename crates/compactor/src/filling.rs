@@ -9,12 +9,13 @@
 //! the settling threshold. A file of another key, or one that does not read, is ignored and
 //! replaced, as a checkpoint is.
 use crate::config::CoarseConfig;
-use anyhow::{bail, Result};
-use dem::output::{atomic_write, sha256_bytes};
+use anyhow::{bail, Context, Result};
+use dem::output::sha256_bytes;
 use dem::simulation::Simulation;
 use dem::walls::Shape;
 use dem::Vec3;
 use serde::{Deserialize, Serialize};
+use std::io::Write;
 use std::path::Path;
 
 /// Filling runs at least this long, at most `FILL_MAX_S`.
@@ -50,19 +51,36 @@ pub fn load(path: &Path, key: &str) -> Option<(Simulation, f64)> {
     (f.key == key).then_some((f.sim, f.z_top_m))
 }
 
-/// Save the settled specimen (atomically: a killed run leaves the old file or none).
+/// Save the settled specimen, atomically and safely beside other processes saving the same
+/// one (the binders of a cluster job array fill at once and finish within moments of each
+/// other): each save writes its own temporary file, named by the process id and a count, and
+/// renames it into place; the renames replace the file with the same bytes.
 pub fn save(path: &Path, key: &str, sim: &Simulation, z_top_m: f64) -> Result<()> {
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| anyhow::anyhow!("creating {}: {e}", dir.display()))?;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     let f = SettledFile {
         key: key.to_string(),
         sim: sim.clone(),
         z_top_m,
     };
-    atomic_write(path, &postcard::to_stdvec(&f)?)?;
-    Ok(())
+    let bytes = postcard::to_stdvec(&f)?;
+    let mut tmp = path.as_os_str().to_owned();
+    static SAVES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let count = SAVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    tmp.push(format!(".{}-{count}.part", std::process::id()));
+    let tmp = std::path::PathBuf::from(tmp);
+    let write = || -> Result<()> {
+        let mut file =
+            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
+        file.write_all(&bytes)
+            .and_then(|()| file.sync_all())
+            .with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))
+    };
+    write().inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
 }
 
 /// Settle the mix in `sim` (gravity, still mould) and put the top plate (wall `top`) on it;
@@ -141,6 +159,40 @@ mod tests {
             include_str!("../tests/data/small_mould_mix.toml")
         );
         crate::config::load(&text, None).unwrap().0
+    }
+
+    #[test]
+    fn saves_at_once_never_leave_a_torn_file_or_a_temporary() {
+        // Two writers saving the same specimen at once, and a reader: with one shared
+        // temporary name a writer renames the file the other is still writing (and the
+        // other's rename then fails); with a name per save every read finds a whole file.
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("b240").join("filling.bin");
+        let sim = crate::run::tests_support::two_spheres();
+        save(&path, "k", &sim, 0.01).unwrap();
+        let first = std::fs::read(&path).unwrap();
+        std::thread::scope(|s| {
+            for _ in 0..2 {
+                s.spawn(|| {
+                    for _ in 0..50 {
+                        save(&path, "k", &sim, 0.01).unwrap();
+                    }
+                });
+            }
+            s.spawn(|| {
+                for _ in 0..200 {
+                    assert_eq!(std::fs::read(&path).unwrap(), first);
+                }
+            });
+        });
+        let (back, z) = load(&path, "k").unwrap();
+        assert_eq!((back.particles.len(), z), (2, 0.01));
+        assert!(load(&path, "other key").is_none());
+        let names: Vec<_> = std::fs::read_dir(path.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, ["filling.bin"]);
     }
 
     #[test]

@@ -300,8 +300,12 @@ pub fn run_binder(
                 let z_top = crate::filling::settle(&mut sim, cfg, TOP, name, ctl.verbose, &|| {
                     wall(&start)
                 })?;
+                // A filling file that cannot be written costs the other binders their
+                // filling, not this run.
                 if let Some(path) = &ctl.filling_file {
-                    crate::filling::save(path, &fill_key, &sim, z_top)?;
+                    if let Err(e) = crate::filling::save(path, &fill_key, &sim, z_top) {
+                        eprintln!("  {name}: warning: the filling is not shared: {e:#}");
+                    }
                 }
                 z_top
             }
@@ -464,11 +468,11 @@ fn show_ceiling(c: Option<f64>) -> String {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
+pub(crate) mod tests_support {
+    use dem::simulation::Simulation;
 
-    /// Two spheres: enough of a simulation for the checkpoint's format.
-    fn sim() -> Simulation {
+    /// Two spheres: enough of a simulation for the file formats' tests.
+    pub(crate) fn two_spheres() -> Simulation {
         let text = "schema_version = 1\n[time]\nduration_s = 1.0e-5\ndt_s = 1.0e-8\n[domain]\n\
                     lo_m = [-0.01, -0.01, -0.01]\nhi_m = [0.01, 0.01, 0.01]\n[[material]]\n\
                     name = \"granite\"\n[[particle]]\npos_m = [-0.002, 0.0, 0.0]\nradius_m = 0.001\n\
@@ -478,6 +482,15 @@ mod tests {
             .build()
             .unwrap()
             .0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sim() -> Simulation {
+        tests_support::two_spheres()
     }
 
     #[derive(Serialize)]
