@@ -111,9 +111,10 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         // CSV's columns, with a provenance beside them; both go when the binder finishes.
         let (partial, partial_prov) =
             (dir.join("partial.csv"), dir.join("partial.provenance.json"));
-        let partial_meta = serde_json::json!({
-            "what": format!("the rows so far of binder {}'s run (running, or killed and to be resumed); {}.csv replaces them when it finishes", b.name, b.name),
+        // What both provenance files (the rows so far and the curve's) say of the run.
+        let identity = serde_json::json!({
             "code_version": crate::CODE_VERSION,
+            "engine_version": dem::CODE_VERSION,
             "model_version": crate::MODEL_VERSION,
             "config_file": config.display().to_string(),
             "config_sha256": sha256_bytes(text.as_bytes()),
@@ -125,6 +126,12 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             "closure_content_sha256": closure.content_sha256,
             "input_sha256": input_sha256,
         });
+        let partial_meta = merged(
+            &identity,
+            serde_json::json!({
+                "what": format!("the rows so far of binder {}'s run (running, or killed and to be resumed); {}.csv replaces them when it finishes", b.name, b.name),
+            }),
+        );
         let mut meta_written = false;
         let mut report = |rows: &[crate::run::GyrationRow]| -> Result<()> {
             let r = rows.last().expect("called after a gyration");
@@ -213,49 +220,40 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         atomic_write(&dir.join("scene.toml"), o.scene.as_bytes())?;
         let csv_path = out.join(format!("{}.csv", b.name));
         atomic_write(&csv_path, &bytes)?;
-        let prov = serde_json::json!({
-            "code_version": crate::CODE_VERSION,
-            "engine_version": dem::CODE_VERSION,
-            "model_version": crate::MODEL_VERSION,
-            "config_file": config.display().to_string(),
-            "config_sha256": sha256_bytes(text.as_bytes()),
-            "preset": preset,
-            "seed": cfg.seed,
-            "binder": b,
-            "filling_binder": fill,
-            "filling": {
-                "key_sha256": o.filling_key_sha256,
-                "source": if o.filling_reused { "read from the filling file (same key: bit for bit the filling this run would simulate)" } else { "simulated" },
-            },
-            "closure_file": cfg.closure_file,
-            "closure_file_sha256": sha256_file(&closure_path)?,
-            "closure_content_sha256": closure.content_sha256,
-            "levers": cfg.levers,
-            "regime": regime,
-            "closure_range": closure_range,
-            "mix": {
-                "fam_solid_fraction": mix.fam_solid_fraction,
-                "fine_diameter_m": mix.fine_diameter_m,
-                "coating_thickness_m": mix.coating_thickness_m,
-                "h_min_m": mix.h_min_m,
-                "h_max_m": mix.h_max_m,
-                "fam_to_coarse_volume": mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg,
-                "gmm_definition": "100 (V_coarse + V_FAM) / V_specimen, FAM void-free, V_FAM = (FAM/coarse volume ratio of the mix) x V_coarse simulated, V_specimen = pi R^2 H / cos(angle)",
-            },
-            "measured_regime": regime_summary(&o.rows),
-            "particles": o.particles,
-            "coarse_volume_m3": o.coarse_volume_m3,
-            "dt_s": o.dt_s,
-            "fill_dt_s": o.fill_dt_s,
-            "steps": o.steps,
-            "fill_time_s": o.fill_time_s,
-            "lubrication_shear_rate_ceiling_1_s": {
-                "filling": o.fill_shear_rate_ceiling_1_s,
-                "compaction": o.shear_rate_ceiling_1_s,
-            },
-            "csv_sha256": sha256_bytes(&bytes),
-            "input_sha256": input_sha256,
-        });
+        let prov = merged(
+            &identity,
+            serde_json::json!({
+                "filling": {
+                    "key_sha256": o.filling_key_sha256,
+                    "source": if o.filling_reused { "read from the filling file (same key: bit for bit the filling this run would simulate)" } else { "simulated" },
+                },
+                "closure_file": cfg.closure_file,
+                "closure_file_sha256": sha256_file(&closure_path)?,
+                "regime": regime,
+                "closure_range": closure_range,
+                "mix": {
+                    "fam_solid_fraction": mix.fam_solid_fraction,
+                    "fine_diameter_m": mix.fine_diameter_m,
+                    "coating_thickness_m": mix.coating_thickness_m,
+                    "h_min_m": mix.h_min_m,
+                    "h_max_m": mix.h_max_m,
+                    "fam_to_coarse_volume": mix.fam_volume_m3_per_kg / mix.coarse_volume_m3_per_kg,
+                    "gmm_definition": "100 (V_coarse + V_FAM) / V_specimen, FAM void-free, V_FAM = (FAM/coarse volume ratio of the mix) x V_coarse simulated, V_specimen = pi R^2 H / cos(angle)",
+                },
+                "measured_regime": regime_summary(&o.rows),
+                "particles": o.particles,
+                "coarse_volume_m3": o.coarse_volume_m3,
+                "dt_s": o.dt_s,
+                "fill_dt_s": o.fill_dt_s,
+                "steps": o.steps,
+                "fill_time_s": o.fill_time_s,
+                "lubrication_shear_rate_ceiling_1_s": {
+                    "filling": o.fill_shear_rate_ceiling_1_s,
+                    "compaction": o.shear_rate_ceiling_1_s,
+                },
+                "csv_sha256": sha256_bytes(&bytes),
+            }),
+        );
         atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
         // Finished: the checkpoint and the rows so far are no longer needed.
         for f in [dir.join("checkpoint.bin"), partial, partial_prov] {
@@ -271,6 +269,15 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         write_summary(&cfg, &binders, out, measured.as_ref())?;
     }
     Ok(true)
+}
+
+/// `base` with the keys of `more` added (both JSON objects).
+fn merged(base: &serde_json::Value, more: serde_json::Value) -> serde_json::Value {
+    let mut out = base.clone();
+    if let (Some(o), serde_json::Value::Object(m)) = (out.as_object_mut(), more) {
+        o.extend(m);
+    }
+    out
 }
 
 /// A binder's rows as its CSV.
