@@ -15,7 +15,6 @@ use dem::simulation::Simulation;
 use dem::walls::Shape;
 use dem::Vec3;
 use serde::{Deserialize, Serialize};
-use std::io::Write;
 use std::path::Path;
 
 /// Filling runs at least this long, at most `FILL_MAX_S`.
@@ -70,36 +69,24 @@ pub fn save(path: &Path, key: &str, sim: &Simulation, z_top_m: f64) -> Result<()
     let count = SAVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     tmp.push(format!(".{}-{count}.part", std::process::id()));
     let tmp = std::path::PathBuf::from(tmp);
-    let write = || -> Result<()> {
-        let mut file =
-            std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        file.write_all(&bytes)
-            .and_then(|()| file.sync_all())
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))
-    };
-    write().inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
+    dem::output::atomic_write_via(path, &tmp, &bytes)?;
+    Ok(())
 }
 
-/// Settle the mix in `sim` (gravity, still mould) and put the top plate (wall `top`) on it;
+/// Settle the mix in `sim` (gravity, still mould) until its kinetic energy is below
+/// `threshold` (J) and put the top plate (wall `top`) on it;
 /// returns the top of the mix. `name` and `wall` (the run's wall time so far) serve the
 /// progress lines.
 pub fn settle(
     sim: &mut Simulation,
-    cfg: &CoarseConfig,
+    threshold: f64,
     top: usize,
     name: &str,
     verbose: bool,
     wall: &dyn Fn() -> f64,
 ) -> Result<f64> {
-    let p = &sim.particles;
-    let n = p.len();
-    let mass = crate::probe::sorted_sum(p.mass.clone());
-    let d_mean = 2.0 * crate::probe::sorted_sum(p.radius.clone()) / n as f64;
+    let n = sim.particles.len();
     let chunk = ((0.005 / sim.dt).ceil() as u64).max(1);
-    let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
     loop {
         for _ in 0..chunk {
             sim.step()?;

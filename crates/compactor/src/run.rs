@@ -297,9 +297,11 @@ pub fn run_binder(
             }
             None => {
                 let name = &binder.name;
-                let z_top = crate::filling::settle(&mut sim, cfg, TOP, name, ctl.verbose, &|| {
-                    wall(&start)
-                })?;
+                let threshold = cfg.settle_energy_fraction * mass * 9.81 * d_mean;
+                let z_top =
+                    crate::filling::settle(&mut sim, threshold, TOP, name, ctl.verbose, &|| {
+                        wall(&start)
+                    })?;
                 // A filling file that cannot be written costs the other binders their
                 // filling, not this run.
                 if let Some(path) = &ctl.filling_file {

@@ -21,16 +21,21 @@ pub fn part_path(path: &Path) -> PathBuf {
 /// the temporary file is removed again: `path` keeps its previous content and nothing
 /// half-written is left beside it.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = part_path(path);
+    atomic_write_via(path, &part_path(path), bytes)
+}
+
+/// [`atomic_write`] through the temporary file `tmp` (processes writing the same file at once
+/// each need their own).
+pub fn atomic_write_via(path: &Path, tmp: &Path, bytes: &[u8]) -> Result<()> {
     let write = || -> Result<()> {
-        let mut f = File::create(&tmp).map_err(|e| DemError::io(&tmp, e))?;
-        f.write_all(bytes).map_err(|e| DemError::io(&tmp, e))?;
-        f.sync_all().map_err(|e| DemError::io(&tmp, e))?;
+        let mut f = File::create(tmp).map_err(|e| DemError::io(tmp, e))?;
+        f.write_all(bytes).map_err(|e| DemError::io(tmp, e))?;
+        f.sync_all().map_err(|e| DemError::io(tmp, e))?;
         drop(f);
-        std::fs::rename(&tmp, path).map_err(|e| DemError::io(path, e))
+        std::fs::rename(tmp, path).map_err(|e| DemError::io(path, e))
     };
     write().inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(tmp);
     })
 }
 
