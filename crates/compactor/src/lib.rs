@@ -1,6 +1,6 @@
 //! The coarse scale (issue 6): the Superpave gyratory compactor. The `[coarse]` config and
 //! the mix design (which aggregate is simulated, the FAM coating and its closure inputs,
-//! `compactor mix`), the mould scene and a first gyration run (`compactor run`).
+//! `compactor mix`), the mould scene and the gyration runs (`compactor run`, `status`).
 pub mod closure_range;
 pub mod config;
 pub mod curve;
@@ -14,6 +14,7 @@ pub mod probe;
 pub mod report;
 pub mod run;
 pub mod slope_figure;
+pub mod status;
 
 pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));
 

@@ -1,4 +1,4 @@
-//! `compactor mix|run|summary|plan`: thin command line over the library.
+//! `compactor mix|run|status|summary|plan`: thin command line over the library.
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -46,6 +46,15 @@ enum Cmd {
         out: PathBuf,
         #[arg(long)]
         quiet: bool,
+    },
+    /// Where each binder's run stands in DIR (done, in progress, not started), its pace and
+    /// ETA, whether the config changed since, and the paired difference on a common filling;
+    /// simulates nothing.
+    Status {
+        #[command(flatten)]
+        input: Input,
+        #[arg(long, default_value = "results/compaction")]
+        out: PathBuf,
     },
     /// DIR/summary.csv and the figures from the curves already in DIR (after per-binder
     /// runs, e.g. cluster tasks); simulates nothing.
@@ -104,6 +113,16 @@ fn run(cmd: Cmd) -> Result<()> {
                 stop_after_gyrations: None,
             };
             compactor::outputs::run_all(&i.config, &opts)?;
+        }
+        Cmd::Status { input: i, out } => {
+            let opts = compactor::outputs::RunOptions {
+                preset: i.preset,
+                closure: i.closure,
+                out,
+                ..Default::default()
+            };
+            let st = compactor::status::status(&i.config, &opts)?;
+            print!("{}", compactor::status::table(&st));
         }
         Cmd::Summary { input: i, out } => {
             let opts = compactor::outputs::RunOptions {

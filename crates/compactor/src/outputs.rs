@@ -66,19 +66,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
     let filling = filling_binder(&cfg.levers, &binders)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     for b in chosen {
-        let mut inputs = serde_json::json!({
-            "code": crate::CODE_VERSION,
-            "model": crate::MODEL_VERSION,
-            "engine": dem::CODE_VERSION,
-            "coarse": cfg,
-            "binder": b,
-            "closure_sha256": closure.content_sha256,
-        });
-        // Only when set, so that the runs without the lever keep their input hash.
-        if let Some(f) = filling {
-            inputs["filling_binder"] = serde_json::json!(f);
-        }
-        let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
+        let input_sha256 = input_sha256(&cfg, b, filling, &closure.content_sha256);
         let prov_path = out.join(format!("{}.provenance.json", b.name));
         if unchanged(
             &prov_path,
@@ -271,6 +259,29 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
     Ok(true)
 }
 
+/// What a binder's run depends on, hashed: its checkpoint resumes, and its curve is current,
+/// only while this is unchanged (`compactor status` checks the rows so far against it).
+pub(crate) fn input_sha256(
+    cfg: &crate::config::CoarseConfig,
+    b: &crate::config::Binder,
+    filling: Option<&crate::config::Binder>,
+    closure_content_sha256: &str,
+) -> String {
+    let mut inputs = serde_json::json!({
+        "code": crate::CODE_VERSION,
+        "model": crate::MODEL_VERSION,
+        "engine": dem::CODE_VERSION,
+        "coarse": cfg,
+        "binder": b,
+        "closure_sha256": closure_content_sha256,
+    });
+    // Only when set, so that the runs without the lever keep their input hash.
+    if let Some(f) = filling {
+        inputs["filling_binder"] = serde_json::json!(f);
+    }
+    sha256_bytes(inputs.to_string().as_bytes())
+}
+
 /// `base` with the keys of `more` added (both JSON objects).
 fn merged(base: &serde_json::Value, more: serde_json::Value) -> serde_json::Value {
     let mut out = base.clone();
@@ -278,6 +289,14 @@ fn merged(base: &serde_json::Value, more: serde_json::Value) -> serde_json::Valu
         o.extend(m);
     }
     out
+}
+
+/// A binder's rows from its CSV's bytes (`path` names it in the error).
+pub(crate) fn parse_rows(bytes: &[u8], path: &Path) -> Result<Vec<crate::run::GyrationRow>> {
+    csv::Reader::from_reader(bytes)
+        .deserialize()
+        .collect::<std::result::Result<_, _>>()
+        .with_context(|| format!("reading {}", path.display()))
 }
 
 /// A binder's rows as its CSV.
@@ -290,7 +309,7 @@ fn rows_csv(rows: &[crate::run::GyrationRow]) -> Result<Vec<u8>> {
 }
 
 /// The binder named by `coarse.levers.filling_binder` (None when unset).
-fn filling_binder<'a>(
+pub(crate) fn filling_binder<'a>(
     levers: &crate::config::Levers,
     binders: &'a [crate::config::Binder],
 ) -> Result<Option<&'a crate::config::Binder>> {
@@ -386,11 +405,7 @@ fn write_summary(
             continue;
         };
         hashes.insert(format!("{}.csv", b.name), sha256_bytes(&bytes).into());
-        let mut r = csv::Reader::from_reader(bytes.as_slice());
-        let rows: Vec<crate::run::GyrationRow> = r
-            .deserialize()
-            .collect::<std::result::Result<_, _>>()
-            .with_context(|| format!("reading {}", path.display()))?;
+        let rows = parse_rows(&bytes, &path)?;
         let n: Vec<f64> = rows.iter().map(|r| r.gyration as f64).collect();
         let gmm: Vec<f64> = rows.iter().map(|r| r.gmm_percent).collect();
         let phi: Vec<f64> = rows.iter().map(|r| r.phi_coarse).collect();

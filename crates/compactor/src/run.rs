@@ -18,7 +18,7 @@ const BOTTOM: usize = 1;
 const TOP: usize = 2;
 
 /// One row of `<binder>.csv`.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 pub struct GyrationRow {
     pub gyration: u32,
     pub time_s: f64,
@@ -222,7 +222,19 @@ pub fn run_binder(
         .checkpoint
         .as_deref()
         .and_then(read_checkpoint)
-        .filter(|c| c.input_sha256 == ctl.input_sha256);
+        .filter(|c| {
+            // Hours of a 150 mm run can sit in a checkpoint: say why it is not resumed.
+            let same = c.input_sha256 == ctl.input_sha256;
+            if !same && ctl.verbose {
+                eprintln!(
+                    "binder {}: its checkpoint was written for other inputs (input_sha256 {} there, {} now: the config, closure, code or model changed), so the run starts over",
+                    binder.name,
+                    &c.input_sha256[..c.input_sha256.len().min(12)],
+                    &ctl.input_sha256[..ctl.input_sha256.len().min(12)]
+                );
+            }
+            same
+        });
     let mut filling_reused = resumed.as_ref().is_some_and(|c| c.filling_reused);
     let (mut sim, mut pr) = match resumed {
         Some(c) => (c.sim, c.progress),

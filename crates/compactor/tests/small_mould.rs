@@ -3,7 +3,7 @@
 //! set value within 2 % averaged over each gyration, the specimen height does not grow, the
 //! columns and the provenance are there, a rerun with nothing changed is skipped, and a run
 //! killed after a gyration resumes from its checkpoint to the same curve (its rows so far in
-//! `partial.csv` meanwhile).
+//! `partial.csv` meanwhile, which `compactor status` reads).
 use std::path::Path;
 
 fn config(closure: &Path) -> String {
@@ -185,7 +185,30 @@ fn small_mould_compacts_under_its_pressure() {
     )
     .unwrap();
     assert!(meta["input_sha256"].is_string() && meta["config_sha256"].is_string());
+    // `compactor status` sees it in progress at gyration 1 of 3, made with this config.
+    let state = |out: &Path| {
+        let st = compactor::status::status(&cfg, &opts(out, None)).unwrap();
+        let b = &st.binders[0];
+        (b.state, b.done(), b.gyrations, b.current)
+    };
+    use compactor::status::State;
+    assert_eq!(state(&out2), (State::InProgress, 1, 3, Some(true)));
+    assert_eq!(
+        state(&tmp.path().join("empty")),
+        (State::NotStarted, 0, 3, None)
+    );
+    // With 4 gyrations the inputs differ: the rows are reported as from another config.
+    let four = tmp.path().join("four.toml");
+    std::fs::write(
+        &four,
+        config(&closure).replace("gyrations = 3", "gyrations = 4"),
+    )
+    .unwrap();
+    let st = compactor::status::status(&four, &opts(&out2, None)).unwrap();
+    assert_eq!(st.binders[0].current, Some(false));
+    assert!(compactor::status::table(&st).contains("CHANGED"));
     assert!(compactor::outputs::run_all(&cfg, &opts(&out2, None)).unwrap());
+    assert_eq!(state(&out2), (State::Done, 3, 3, Some(true)));
     let full = std::fs::read_to_string(out2.join("b240.csv")).unwrap();
     assert_eq!(
         partial_rows.lines().take(2).collect::<Vec<_>>(),
