@@ -29,6 +29,18 @@ struct Input {
     closure: Option<PathBuf>,
 }
 
+impl Input {
+    /// The options of the subcommands that read DIR and simulate nothing.
+    fn reading(&self, out: PathBuf) -> compactor::outputs::RunOptions {
+        compactor::outputs::RunOptions {
+            preset: self.preset.clone(),
+            closure: self.closure.clone(),
+            out,
+            ..Default::default()
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Mix design, coating and closure check per binder, particle counts.
@@ -115,23 +127,11 @@ fn run(cmd: Cmd) -> Result<()> {
             compactor::outputs::run_all(&i.config, &opts)?;
         }
         Cmd::Status { input: i, out } => {
-            let opts = compactor::outputs::RunOptions {
-                preset: i.preset,
-                closure: i.closure,
-                out,
-                ..Default::default()
-            };
-            let st = compactor::status::status(&i.config, &opts)?;
+            let st = compactor::status::status(&i.config, &i.reading(out))?;
             print!("{}", compactor::status::table(&st));
         }
         Cmd::Summary { input: i, out } => {
-            let opts = compactor::outputs::RunOptions {
-                preset: i.preset,
-                closure: i.closure,
-                out,
-                ..Default::default()
-            };
-            compactor::outputs::summarise(&i.config, &opts)?;
+            compactor::outputs::summarise(&i.config, &i.reading(out))?;
         }
         Cmd::Plan {
             input: i,
