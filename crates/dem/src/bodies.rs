@@ -67,10 +67,38 @@ impl Orbit {
     /// Horizontal offset of a point at height z at time t, and its rate of change for a
     /// point rising at vz.
     pub fn offset_and_rate(&self, z: f64, vz: f64, t: f64) -> (Vec3, Vec3) {
+        self.at(t).offset_and_rate(z, vz)
+    }
+
+    /// The orbit's phase at time t, for any number of points.
+    pub fn at(&self, t: f64) -> OrbitAt {
         let phi = self.phase_rad + self.rate_rad_s * t;
         let (s, c) = phi.sin_cos();
-        let tan = self.tilt_rad.tan();
-        let r = (z - self.pivot_m[2]) * tan;
+        OrbitAt {
+            s,
+            c,
+            tan: self.tilt_rad.tan(),
+            rate_rad_s: self.rate_rad_s,
+            pivot_z: self.pivot_m[2],
+        }
+    }
+}
+
+/// An [`Orbit`] at one time: its sine, cosine and tangent taken once.
+#[derive(Debug, Clone, Copy)]
+pub struct OrbitAt {
+    s: f64,
+    c: f64,
+    tan: f64,
+    rate_rad_s: f64,
+    pivot_z: f64,
+}
+
+impl OrbitAt {
+    /// See [`Orbit::offset_and_rate`].
+    pub fn offset_and_rate(&self, z: f64, vz: f64) -> (Vec3, Vec3) {
+        let (s, c, tan) = (self.s, self.c, self.tan);
+        let r = (z - self.pivot_z) * tan;
         let offset = Vec3::new(r * c, r * s, 0.0);
         let rate = Vec3::new(
             -r * self.rate_rad_s * s + vz * tan * c,
@@ -78,6 +106,37 @@ impl Orbit {
             0.0,
         );
         (offset, rate)
+    }
+}
+
+/// A body's motion at one time: what [`Body::point_velocity`] needs, computed once. A wall
+/// meets thousands of spheres per step (the 150 mm mould: its cylinder and plates), and
+/// per sphere the call redid the precession's three rotations or the orbit's sine, cosine
+/// and tangent (perf: 2 % of a compactor step in `sincos` alone). The same operations in
+/// the same order, so the same bits.
+#[derive(Debug, Clone, Copy)]
+pub struct MotionAt {
+    velocity: Vec3,
+    turn: Turn,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Turn {
+    None,
+    Orbit(OrbitAt),
+    /// Angular velocity and the pivot's place.
+    Precession(Vec3, Vec3),
+}
+
+impl MotionAt {
+    /// Velocity of the material point of the body currently at `x`.
+    pub fn point_velocity(&self, x: &Vec3) -> Vec3 {
+        let v = self.velocity;
+        match &self.turn {
+            Turn::None => v,
+            Turn::Orbit(o) => v + o.offset_and_rate(x.z, v.z).1,
+            Turn::Precession(omega, pivot) => v + omega.cross(&(x - pivot)),
+        }
     }
 }
 
@@ -202,17 +261,21 @@ impl Body {
 
     /// Velocity of the material point of the body currently at `x`.
     pub fn point_velocity(&self, x: &Vec3, t: f64) -> Vec3 {
-        let v = self.current_velocity();
-        if let Some(o) = self.orbit {
-            return v + o.offset_and_rate(x.z, v.z, t).1;
-        }
-        match self.precession {
-            Some(p) => {
-                let pivot = Vec3::from(p.pivot_m) + self.displacement;
-                v + p.angular_velocity(t).cross(&(x - pivot))
-            }
-            None => v,
-        }
+        self.motion_at(t).point_velocity(x)
+    }
+
+    /// The motion at time t, for the velocities of many points.
+    pub fn motion_at(&self, t: f64) -> MotionAt {
+        let velocity = self.current_velocity();
+        let turn = match (self.orbit, self.precession) {
+            (Some(o), _) => Turn::Orbit(o.at(t)),
+            (None, Some(p)) => Turn::Precession(
+                p.angular_velocity(t),
+                Vec3::from(p.pivot_m) + self.displacement,
+            ),
+            (None, None) => Turn::None,
+        };
+        MotionAt { velocity, turn }
     }
 
     pub fn validate(&self, field: &str) -> crate::error::Result<()> {

@@ -587,6 +587,7 @@ impl Simulation {
         }
         let t = self.time;
         let placed: Vec<Placed> = self.walls.iter().map(|w| w.placed(t)).collect();
+        let motion: Vec<_> = self.walls.iter().map(|w| w.body.motion_at(t)).collect();
         let nm = self.materials.len();
         let table = &self.pair_table;
         let walls = &self.walls;
@@ -637,7 +638,7 @@ impl Simulation {
                             continue;
                         }
                         let r = rad[k];
-                        let v_wall = walls[w].body.point_velocity(&tch.point, t);
+                        let v_wall = motion[w].point_velocity(&tch.point);
                         let v_rel = vel[i] + (r * omega[i]).cross(&tch.n) - v_wall;
                         let (mut f, mut ft) = (Vec3::zeros(), Vec3::zeros());
                         if tch.overlap > 0.0 {
