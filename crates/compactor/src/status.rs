@@ -121,6 +121,8 @@ fn records(path: &Path, input_sha256: &str) -> Option<bool> {
 pub struct Status {
     /// `levers.filling_binder`, the reference of the paired differences.
     pub filling_binder: Option<String>,
+    /// Its filling file and whether it exists (the binders that start later read it).
+    pub filling_file: Option<(std::path::PathBuf, bool)>,
     /// Every binder of the config, in its order.
     pub binders: Vec<BinderStatus>,
 }
@@ -171,6 +173,11 @@ pub fn status(config: &Path, opts: &crate::outputs::RunOptions) -> Result<Status
     }
     Ok(Status {
         filling_binder: filling.map(|f| f.name.clone()),
+        filling_file: filling.map(|f| {
+            let path = out.join(&f.name).join("filling.bin");
+            let exists = path.exists();
+            (path, exists)
+        }),
         binders: all,
     })
 }
@@ -213,6 +220,16 @@ pub fn table(st: &Status) -> String {
         t.push('\n');
     }
     let mut t: String = t.lines().map(|l| l.trim_end().to_string() + "\n").collect();
+    if let Some((path, exists)) = &st.filling_file {
+        t += &if *exists {
+            format!(
+                "filling file {}: present (a binder that starts reads it instead of filling)\n",
+                path.display()
+            )
+        } else {
+            format!("filling file {}: not yet written (the first binder to settle its filling writes it)\n", path.display())
+        };
+    }
     if all.iter().any(|s| s.current == Some(false)) {
         t += "CHANGED: the config's inputs for that binder differ from its rows' provenance; \
               `compactor run` would start it over (its checkpoint is not resumed)\n";
