@@ -112,6 +112,33 @@ fn every_binder_compacts_the_filling_binders_specimen() {
         c240["filling"]["key_sha256"]
     );
     assert!(common.join("b240").join("filling.bin").exists());
+    // `compactor status` names the file, and pairs b3300 with b240 over their gyration.
+    let st = compactor::status::status(&cfg, &opts(&common, Some("common"))).unwrap();
+    assert_eq!(
+        st.filling_file,
+        Some((common.join("b240").join("filling.bin"), true))
+    );
+    let phi = |b: &str| {
+        let text = std::fs::read_to_string(common.join(format!("{b}.csv"))).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "phi_coarse").unwrap();
+        let last = lines
+            .last()
+            .unwrap()
+            .split(',')
+            .nth(col)
+            .unwrap()
+            .to_string();
+        last.parse::<f64>().unwrap()
+    };
+    let pair = st.binders[1].paired.expect("b3300 is paired with b240");
+    assert_eq!(pair.common_gyrations, 1);
+    assert_eq!(pair.last, phi("b3300") - phi("b240"));
+    assert!(
+        st.binders[0].paired.is_none(),
+        "the filling binder has no pair"
+    );
     assert!(o3300.get("filling").is_some() && !own.join("b240").join("filling.bin").exists());
     let alone = tmp.path().join("alone");
     let only = compactor::outputs::RunOptions {
