@@ -341,11 +341,14 @@ pub fn summarise(config: &Path, opts: &RunOptions) -> Result<()> {
 /// Whether `output` exists and the provenance file beside it records `input_sha256`: then
 /// the output is current and is not rewritten.
 pub(crate) fn unchanged(provenance: &Path, input_sha256: &str, output: &Path) -> bool {
-    let Ok(text) = std::fs::read_to_string(provenance) else {
-        return false;
-    };
-    let old: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-    old["input_sha256"] == input_sha256 && output.exists()
+    records_input(provenance, input_sha256) == Some(true) && output.exists()
+}
+
+/// Whether the provenance file records `input_sha256` (None: no readable provenance).
+pub(crate) fn records_input(provenance: &Path, input_sha256: &str) -> Option<bool> {
+    let text = std::fs::read_to_string(provenance).ok()?;
+    let old: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some(old["input_sha256"] == input_sha256)
 }
 
 /// Ranges over the gyrations of the measured regime (the levers' consequences).

@@ -66,11 +66,11 @@ impl BinderStatus {
 
     /// Seconds left at the recent pace (in progress only).
     pub fn eta_s(&self) -> Option<f64> {
+        if self.state != State::InProgress {
+            return None;
+        }
         let left = self.gyrations.saturating_sub(self.done());
-        (self.state == State::InProgress)
-            .then_some(())
-            .and(self.seconds_per_gyration)
-            .map(|s| s * left as f64)
+        self.seconds_per_gyration.map(|s| s * left as f64)
     }
 }
 
@@ -109,13 +109,6 @@ fn paired(rows: &[GyrationRow], reference: &[GyrationRow]) -> Option<PairedDiffe
     })
 }
 
-/// Whether the provenance at `path` records `input_sha256` (None: no readable provenance).
-fn records(path: &Path, input_sha256: &str) -> Option<bool> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-    Some(v["input_sha256"] == input_sha256)
-}
-
 /// The runs of a config in one folder.
 #[derive(Debug, Clone)]
 pub struct Status {
@@ -137,19 +130,29 @@ pub fn status(config: &Path, opts: &crate::outputs::RunOptions) -> Result<Status
     for b in &c.binders {
         let input = crate::outputs::input_sha256(&c.coarse, b, filling, &c.closure.content_sha256);
         let dir = out.join(&b.name);
-        let (curve, partial) = (out.join(format!("{}.csv", b.name)), dir.join("partial.csv"));
-        let (state, rows, current) = if curve.exists() {
-            let prov = out.join(format!("{}.provenance.json", b.name));
-            let rows = crate::outputs::parse_rows(&std::fs::read(&curve)?, &curve)?;
-            (State::Done, rows, records(&prov, &input))
-        } else if partial.exists() {
-            let rows = crate::outputs::parse_rows(&std::fs::read(&partial)?, &partial)?;
-            let prov = dir.join("partial.provenance.json");
-            (State::InProgress, rows, records(&prov, &input))
-        } else if dir.join("checkpoint.bin").exists() {
-            (State::Filling, Vec::new(), None)
-        } else {
-            (State::NotStarted, Vec::new(), None)
+        // The curve when finished, else the rows so far; each with its provenance beside it.
+        let rows_file = [
+            (
+                State::Done,
+                out.join(format!("{}.csv", b.name)),
+                out.join(format!("{}.provenance.json", b.name)),
+            ),
+            (
+                State::InProgress,
+                dir.join("partial.csv"),
+                dir.join("partial.provenance.json"),
+            ),
+        ]
+        .into_iter()
+        .find(|(_, rows, _)| rows.exists());
+        let (state, rows, current) = match rows_file {
+            Some((state, rows, prov)) => (
+                state,
+                crate::outputs::parse_rows(&std::fs::read(&rows)?, &rows)?,
+                crate::outputs::records_input(&prov, &input),
+            ),
+            None if dir.join("checkpoint.bin").exists() => (State::Filling, Vec::new(), None),
+            None => (State::NotStarted, Vec::new(), None),
         };
         all.push(BinderStatus {
             binder: b.name.clone(),
