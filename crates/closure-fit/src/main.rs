@@ -196,6 +196,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
     // Last, so that a run killed before it leaves no record claiming the outputs current.
     let prov = serde_json::json!({
         "code_version": CODE_VERSION,
+        "build_commit": dem::BUILD_COMMIT,
         "closure_file": out.display().to_string(),
         "closure_content_sha256": closure.content_sha256,
         "data_sha256": closure.provenance.data_sha256,

@@ -174,6 +174,7 @@ pub fn write_curves(
     .map_err(|m| anyhow::anyhow!("writing {}: {m}", png.display()))?;
     let prov = serde_json::json!({
         "code_version": crate::CODE_VERSION,
+        "build_commit": dem::BUILD_COMMIT,
         "input_sha256": input_sha256,
         "curves_sha256": curves_sha256,
         "measured_curves_sha256": measured_sha,

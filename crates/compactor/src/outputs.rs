@@ -103,6 +103,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         let identity = serde_json::json!({
             "code_version": crate::CODE_VERSION,
             "engine_version": dem::CODE_VERSION,
+            "build_commit": dem::BUILD_COMMIT,
             "model_version": crate::MODEL_VERSION,
             "config_file": config.display().to_string(),
             "config_sha256": sha256_bytes(text.as_bytes()),
@@ -448,6 +449,7 @@ fn write_summary(
     atomic_write(&out.join("summary.csv"), &bytes)?;
     let prov = serde_json::json!({
         "code_version": crate::CODE_VERSION,
+        "build_commit": dem::BUILD_COMMIT,
         "curves_sha256": hashes,
         "summary_csv_sha256": sha256_bytes(&bytes),
         "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",

@@ -119,6 +119,7 @@ fn small_mould_compacts_under_its_pressure() {
             .unwrap();
     for k in [
         "code_version",
+        "build_commit",
         "config_sha256",
         "closure_file_sha256",
         "seed",

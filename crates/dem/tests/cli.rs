@@ -72,6 +72,22 @@ fn run_writes_every_output_and_provenance() {
     let prov: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("provenance.json")).unwrap())
             .unwrap();
+    // The commit this checkout is at, when git can tell (the build script asked it too).
+    let head = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+    let build = prov["build_commit"]
+        .as_str()
+        .expect("provenance lacks build_commit");
+    if let Some(head) = head {
+        assert!(
+            build.starts_with(&head),
+            "build_commit {build} is not HEAD {head}"
+        );
+    }
     for key in [
         "code_version",
         "scene_sha256",

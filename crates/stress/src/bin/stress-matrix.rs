@@ -99,6 +99,7 @@ fn main() -> Result<()> {
     let prov = serde_json::to_string_pretty(&serde_json::json!({
         "code_version": format!("stress {}", env!("CARGO_PKG_VERSION")),
         "dem_version": dem::CODE_VERSION,
+        "build_commit": dem::BUILD_COMMIT,
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "axes": format!("{axes:?}"),
         "cells": n,

@@ -1,0 +1,53 @@
+//! The commit the engine was built from, for every output's provenance (`dem::BUILD_COMMIT`):
+//! the crate versions (`CODE_VERSION`) stay 0.1.0 from commit to commit, so they alone do
+//! not say which code made a result.
+use std::path::Path;
+use std::process::Command;
+
+fn git(args: &[&str]) -> Option<String> {
+    let out = Command::new("git").args(args).output().ok()?;
+    let s = String::from_utf8(out.stdout).ok()?.trim().to_string();
+    (out.status.success() && !s.is_empty()).then_some(s)
+}
+
+/// Whether tracked files differ from HEAD (None: git could not tell).
+fn dirty() -> Option<bool> {
+    let status = Command::new("git")
+        .args(["diff", "--quiet", "HEAD", "--"])
+        .status()
+        .ok()?;
+    match status.code() {
+        Some(0) => Some(false),
+        Some(1) => Some(true),
+        _ => None,
+    }
+}
+
+fn main() {
+    // HEAD's commit (12 hex digits), "-dirty" when tracked files differed from it as this
+    // crate was built. Outside a git checkout (a source tarball): "unknown".
+    let commit = match (git(&["rev-parse", "--short=12", "HEAD"]), dirty()) {
+        (Some(c), Some(true)) => format!("{c}-dirty"),
+        (Some(c), _) => c,
+        (None, _) => "unknown".into(),
+    };
+    println!("cargo:rustc-env=DEM_BUILD_COMMIT={commit}");
+    // Again when HEAD moves or the index changes (a commit, an add), or a source of this
+    // crate does. A change elsewhere in the workspace does not rerun it, so "-dirty" can be
+    // stale there; the commit itself cannot.
+    println!("cargo:rerun-if-changed=src");
+    if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
+        for f in ["HEAD", "index"] {
+            let p = Path::new(&dir).join(f);
+            if p.exists() {
+                println!("cargo:rerun-if-changed={}", p.display());
+            }
+        }
+        if let Some(r) = git(&["symbolic-ref", "-q", "HEAD"]) {
+            let p = Path::new(&dir).join(r);
+            if p.exists() {
+                println!("cargo:rerun-if-changed={}", p.display());
+            }
+        }
+    }
+}
