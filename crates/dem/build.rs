@@ -10,10 +10,19 @@ fn git(args: &[&str]) -> Option<String> {
     (out.status.success() && !s.is_empty()).then_some(s)
 }
 
-/// Whether tracked files differ from HEAD (None: git could not tell).
+/// Whether tracked files outside `results/` differ from HEAD (None: git could not tell).
+/// `results/` is left out: it holds outputs, and a long run's checkpoint there changes
+/// while the code it is built from does not.
 fn dirty() -> Option<bool> {
     let status = Command::new("git")
-        .args(["diff", "--quiet", "HEAD", "--"])
+        .args([
+            "diff",
+            "--quiet",
+            "HEAD",
+            "--",
+            ":(top)",
+            ":(top,exclude)results",
+        ])
         .status()
         .ok()?;
     match status.code() {
@@ -24,8 +33,8 @@ fn dirty() -> Option<bool> {
 }
 
 fn main() {
-    // HEAD's commit (12 hex digits), "-dirty" when tracked files differed from it as this
-    // crate was built. Outside a git checkout (a source tarball): "unknown".
+    // HEAD's commit (12 hex digits), "-dirty" when tracked files outside results/ differed
+    // from it as this crate was built. Outside a git checkout (a source tarball): "unknown".
     let commit = match (git(&["rev-parse", "--short=12", "HEAD"]), dirty()) {
         (Some(c), Some(true)) => format!("{c}-dirty"),
         (Some(c), _) => c,

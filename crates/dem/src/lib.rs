@@ -45,8 +45,8 @@ pub use error::DemError;
 /// Code version recorded in every output's provenance.
 pub const CODE_VERSION: &str = concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
 
-/// The commit the build was made from (12 hex digits, "-dirty" if tracked files differed
-/// from it; "unknown" outside a git checkout: `build.rs`),
+/// The commit the build was made from (12 hex digits, "-dirty" if tracked files outside
+/// `results/` differed from it; "unknown" outside a git checkout: `build.rs`),
 /// recorded beside `CODE_VERSION` in every output's provenance. Not part of any input hash:
 /// a run resumed, or an output kept as current, by a later commit of the same model
 /// version stays valid; its provenance then names the commit that wrote it.
