@@ -80,12 +80,14 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
         }
         if !quiet {
             eprintln!(
-                "binder {}: {} coarse spheres, {} gyrations (E / {}, gyration x {})",
+                "binder {}: {} coarse spheres, {} gyrations (E / {}, gyration x {}; build {})",
                 b.name,
                 geom.count,
                 cfg.gyrations,
                 cfg.levers.stiffness_reduction,
-                cfg.levers.gyration_speedup
+                cfg.levers.gyration_speedup,
+                // In the log, so that a run resumed over several builds names each one.
+                dem::BUILD_COMMIT
             );
         }
         // One line per gyration (log-friendly) with the ETA from the last gyration's time.
