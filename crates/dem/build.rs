@@ -2,10 +2,15 @@
 //! the crate versions (`CODE_VERSION`) stay 0.1.0 from commit to commit, so they alone do
 //! not say which code made a result.
 use std::path::Path;
-use std::process::Command;
+use std::process::{Command, Output};
 
-fn git(args: &[&str]) -> Option<String> {
-    let out = Command::new("git").args(args).output().ok()?;
+fn git(args: &[&str]) -> Option<Output> {
+    Command::new("git").args(args).output().ok()
+}
+
+/// What git printed, trimmed; None if it failed or printed nothing.
+fn git_text(args: &[&str]) -> Option<String> {
+    let out = git(args)?;
     let s = String::from_utf8(out.stdout).ok()?.trim().to_string();
     (out.status.success() && !s.is_empty()).then_some(s)
 }
@@ -14,18 +19,15 @@ fn git(args: &[&str]) -> Option<String> {
 /// `results/` is left out: it holds outputs, and a long run's checkpoint there changes
 /// while the code it is built from does not.
 fn dirty() -> Option<bool> {
-    let status = Command::new("git")
-        .args([
-            "diff",
-            "--quiet",
-            "HEAD",
-            "--",
-            ":(top)",
-            ":(top,exclude)results",
-        ])
-        .status()
-        .ok()?;
-    match status.code() {
+    let diff = [
+        "diff",
+        "--quiet",
+        "HEAD",
+        "--",
+        ":(top)",
+        ":(top,exclude)results",
+    ];
+    match git(&diff)?.status.code() {
         Some(0) => Some(false),
         Some(1) => Some(true),
         _ => None,
@@ -35,7 +37,7 @@ fn dirty() -> Option<bool> {
 fn main() {
     // HEAD's commit (12 hex digits), "-dirty" when tracked files outside results/ differed
     // from it as this crate was built. Outside a git checkout (a source tarball): "unknown".
-    let commit = match (git(&["rev-parse", "--short=12", "HEAD"]), dirty()) {
+    let commit = match (git_text(&["rev-parse", "--short=12", "HEAD"]), dirty()) {
         (Some(c), Some(true)) => format!("{c}-dirty"),
         (Some(c), _) => c,
         (None, _) => "unknown".into(),
@@ -45,15 +47,14 @@ fn main() {
     // crate does. A change elsewhere in the workspace does not rerun it, so "-dirty" can be
     // stale there; the commit itself cannot.
     println!("cargo:rerun-if-changed=src");
-    if let Some(dir) = git(&["rev-parse", "--git-dir"]) {
-        for f in ["HEAD", "index"] {
+    if let Some(dir) = git_text(&["rev-parse", "--git-dir"]) {
+        // HEAD, the index, and the branch file HEAD names (which a commit moves).
+        let branch = git_text(&["symbolic-ref", "-q", "HEAD"]);
+        for f in ["HEAD".to_string(), "index".to_string()]
+            .into_iter()
+            .chain(branch)
+        {
             let p = Path::new(&dir).join(f);
-            if p.exists() {
-                println!("cargo:rerun-if-changed={}", p.display());
-            }
-        }
-        if let Some(r) = git(&["symbolic-ref", "-q", "HEAD"]) {
-            let p = Path::new(&dir).join(r);
             if p.exists() {
                 println!("cargo:rerun-if-changed={}", p.display());
             }
