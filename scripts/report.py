@@ -89,7 +89,14 @@ class Stage:
             os.path.join(self.coarse, "summary.csv"),
             os.path.join(self.coarse, "summary.provenance.json"),
         ]
+        # The trend files (written by the compactor's summary since stop 31; absent in
+        # folders summarised before).
+        files += [p for p in self.trend_files() if os.path.exists(p)]
         return files
+
+    def trend_files(self):
+        return [os.path.join(self.coarse, f) for f in (
+            "viscosity_trend.csv", "viscosity_trend.provenance.json", "pairs.csv", "pairs.provenance.json")]
 
     def figures(self):
         return [
@@ -145,6 +152,13 @@ def chain_checks(st):
         p = os.path.join(st.coarse, name)
         checks.append((f"summary: {name} sha256 {h[:12]} = file", os.path.exists(p) and sha256(p) == h))
     checks.append(("summary.csv sha256 = its provenance", summ.get("summary_csv_sha256") == sha256(os.path.join(st.coarse, "summary.csv"))))
+    for name in ("viscosity_trend", "pairs"):
+        prov_path = os.path.join(st.coarse, f"{name}.provenance.json")
+        if not os.path.exists(prov_path):
+            continue
+        tp = load_json(prov_path)
+        checks.append((f"{name}.csv sha256 = its provenance", tp.get("csv_sha256") == sha256(os.path.join(st.coarse, f"{name}.csv"))))
+        checks.append((f"{name}: made from this summary.csv", tp.get("summary_csv_sha256") == summ.get("summary_csv_sha256")))
     return checks
 
 
@@ -157,6 +171,39 @@ def fmt(x, spec=".4g"):
 
 def rel(path, start):
     return os.path.relpath(path, os.path.dirname(os.path.abspath(start)))
+
+
+def trend_text(st):
+    """The trend of compaction rate with eta_fl (viscosity_trend.csv) and the common-filling
+    pairs (pairs.csv), as written by `compactor summary`."""
+    path = os.path.join(st.coarse, "viscosity_trend.csv")
+    if not os.path.exists(path):
+        return []
+    L = ["Trend with binder viscosity (`viscosity_trend.csv`: least squares over the binders, the error from "
+         "their scatter about the line; the paper: higher eta_fl compacts faster per gyration):", ""]
+    for t in load_csv(path):
+        if t["coefficient_per_pa_s"]:
+            L.append(f"- {t['quantity']}: {fmt(t['coefficient_per_pa_s'])} +- {fmt(t['stderr_per_pa_s'], '.2g')} per Pa s "
+                     f"over {t['binders']} binders ({t['dof']} dof; {fmt(t['change_over_eta_fl_range'])} over eta_fl "
+                     f"{t['eta_fl_min_pa_s']}..{t['eta_fl_max_pa_s']} Pa s): **{t['verdict']}** (agrees with the paper: {t['agrees_with_paper']})")
+        else:
+            L.append(f"- {t['quantity']}: {t['verdict']}")
+    L.append("")
+    pairs = os.path.join(st.coarse, "pairs.csv")
+    if os.path.exists(pairs):
+        rows = load_csv(pairs)
+        if rows:
+            L.append(f"Common-filling pairs (`pairs.csv`, each binder minus {rows[0]['reference_binder']} on the same specimen; "
+                     "the slope difference's error is the two curves' residuals only, a lower bound):")
+            L.append("")
+            L.append("| binder | eta_fl (Pa s) | gyrations | d phi_coarse last | min .. max | sign changes | d slope (%Gmm / decade) |")
+            L.append("|---|---|---|---|---|---|---|")
+            for r in rows:
+                L.append(f"| {r['binder']} | {fmt(r['eta_fl_pa_s'])} | {r['common_gyrations']} | {fmt(r['d_phi_coarse_last'], '+.2g')} | "
+                         f"{fmt(r['d_phi_coarse_min'], '+.2g')} .. {fmt(r['d_phi_coarse_max'], '+.2g')} | {r['d_phi_coarse_sign_changes']} | "
+                         f"{fmt(r['d_gmm_slope_percent_per_decade'], '+.3g')} +- {fmt(r['d_gmm_slope_stderr_residuals'], '.2g')} |")
+            L.append("")
+    return L
 
 
 def report_text(st, ihash):
@@ -249,6 +296,7 @@ def report_text(st, ihash):
              "understates run-to-run scatter (README, compactor sensitivity study): compare binders across seeds "
              "before reading a difference into them.")
     L.append("")
+    L += trend_text(st)
     L.append("## 5. Regime and levers of every run")
     L.append("")
     L.append("| binder | spheres | dt (s) | E / | gyration x | forced | I (measured) | overlap / d | lubrication / contact | pressure (Pa) | wall s |")

@@ -2,30 +2,8 @@
 //! %Gmm against log10 N with its standard error, and the gyrations to reach given densities.
 /// (slope per decade of N, its standard error, intercept at N = 1); None below 3 points.
 pub fn slope(gyrations: &[f64], gmm: &[f64]) -> Option<(f64, f64, f64)> {
-    let n = gyrations.len();
-    if n < 3 || n != gmm.len() {
-        return None;
-    }
     let x: Vec<f64> = gyrations.iter().map(|g| g.log10()).collect();
-    let xm = x.iter().sum::<f64>() / n as f64;
-    let ym = gmm.iter().sum::<f64>() / n as f64;
-    let sxx: f64 = x.iter().map(|v| (v - xm).powi(2)).sum();
-    if sxx <= 0.0 {
-        return None;
-    }
-    let b = x
-        .iter()
-        .zip(gmm)
-        .map(|(a, y)| (a - xm) * (y - ym))
-        .sum::<f64>()
-        / sxx;
-    let a = ym - b * xm;
-    let rss: f64 = x
-        .iter()
-        .zip(gmm)
-        .map(|(u, y)| (y - a - b * u).powi(2))
-        .sum();
-    Some((b, (rss / (n - 2) as f64 / sxx).sqrt(), a))
+    dem::stats::line_fit(&x, gmm).map(|f| (f.slope, f.slope_stderr, f.intercept))
 }
 
 /// First gyration count at which the curve reaches `target` %Gmm, interpolated linearly in

@@ -338,7 +338,36 @@ pub fn summarise(config: &Path, opts: &RunOptions) -> Result<()> {
     let c = crate::config::load_file(config, opts.preset.as_deref(), opts.closure.as_deref())?;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating {}", opts.out.display()))?;
-    write_summary(&c.coarse, &c.binders, &opts.out, c.measured.as_ref())
+    for t in write_summary(&c.coarse, &c.binders, &opts.out, c.measured.as_ref())? {
+        println!("{}", trend_line(&t));
+    }
+    Ok(())
+}
+
+/// One trend for the terminal.
+fn trend_line(t: &crate::viscosity_trend::Trend) -> String {
+    let line = if t.coefficient_per_pa_s.is_finite() {
+        format!(
+            "{:+.4} +- {:.4} per Pa s ({} dof, t_975 {:.3}; {:+.4} over eta_fl {}..{} Pa s): ",
+            t.coefficient_per_pa_s,
+            t.stderr_per_pa_s,
+            t.dof,
+            t.t_975,
+            t.change_over_range(),
+            t.eta_fl_min_pa_s,
+            t.eta_fl_max_pa_s
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "trend of {} with eta_fl over {} binders: {line}{} (the paper: {}; agrees: {})",
+        t.quantity,
+        t.binders,
+        t.verdict.label(),
+        crate::viscosity_trend::PAPER_FINDING,
+        t.verdict.agrees_with_paper()
+    )
 }
 
 /// Whether `output` exists and the provenance file beside it records `input_sha256`: then
@@ -379,13 +408,14 @@ fn regime_summary(rows: &[crate::run::GyrationRow]) -> serde_json::Value {
 /// `DIR/summary.csv` over every binder of the config that has a curve: compaction slopes
 /// (%Gmm and phi_coarse per decade of N, least squares, standard errors) and the gyrations
 /// to each of `summary_gmm_percent`; with `summary.provenance.json` (each curve's SHA-256);
-/// and the figure of the curves ([`crate::figure`]).
+/// the figures of the curves ([`crate::figure`]) and the slopes, and the trend with eta_fl
+/// ([`crate::viscosity_trend`]), which it returns.
 fn write_summary(
     cfg: &crate::config::CoarseConfig,
     binders: &[crate::config::Binder],
     out: &Path,
     measured: Option<&crate::figure::MeasuredCurves>,
-) -> Result<()> {
+) -> Result<Vec<crate::viscosity_trend::Trend>> {
     let mut header = vec![
         "binder".to_string(),
         "eta_fl_pa_s".into(),
@@ -405,6 +435,7 @@ fn write_summary(
     let mut hashes = serde_json::Map::new();
     let mut curves: Vec<crate::figure::Curve> = Vec::new();
     let mut slopes: Vec<crate::slope_figure::SlopePoint> = Vec::new();
+    let mut finished: Vec<crate::viscosity_trend::BinderCurve> = Vec::new();
     for b in binders {
         let path = out.join(format!("{}.csv", b.name));
         let Ok(bytes) = std::fs::read(&path) else {
@@ -440,25 +471,38 @@ fn write_summary(
             rec.push(f(crate::curve::gyrations_to(&n, &gmm, *t)));
         }
         w.write_record(&rec)?;
+        finished.push(crate::viscosity_trend::BinderCurve {
+            name: b.name.clone(),
+            eta_fl_pa_s: b.eta_fl_pa_s,
+            rows,
+            gmm_slope: sg.map(|s| (s.0, s.1)),
+        });
     }
     let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let summary_sha = sha256_bytes(&bytes);
+    let reference = cfg.levers.filling_binder.as_deref();
+    let trends = crate::viscosity_trend::write(out, &finished, reference, &summary_sha)?;
     crate::figure::write_curves(out, &curves, &hashes, measured)?;
-    crate::slope_figure::write_slopes(out, &slopes, &sha256_bytes(&bytes))?;
+    let line = trends
+        .first()
+        .filter(|t| t.coefficient_per_pa_s.is_finite())
+        .map(|t| (t.intercept, t.coefficient_per_pa_s, t.stderr_per_pa_s));
+    crate::slope_figure::write_slopes(out, &slopes, line, &summary_sha)?;
     // Unchanged curves: nothing is rewritten.
     if std::fs::read(out.join("summary.csv")).ok().as_deref() == Some(bytes.as_slice()) {
-        return Ok(());
+        return Ok(trends);
     }
     atomic_write(&out.join("summary.csv"), &bytes)?;
     let prov = serde_json::json!({
         "code_version": crate::CODE_VERSION,
         "build_commit": dem::BUILD_COMMIT,
         "curves_sha256": hashes,
-        "summary_csv_sha256": sha256_bytes(&bytes),
+        "summary_csv_sha256": summary_sha,
         "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",
     });
     atomic_write(
         &out.join("summary.provenance.json"),
         serde_json::to_string_pretty(&prov)?.as_bytes(),
     )?;
-    Ok(())
+    Ok(trends)
 }

@@ -1,6 +1,9 @@
 //! `DIR/slope_vs_viscosity.png`: the compaction slope (%Gmm per decade of N, with its
 //! standard error as a bar) against the binder's eta_fl, one point per binder, from
-//! `summary.csv`. Redrawn only when the summary or the code changed (provenance beside it).
+//! `summary.csv`, and the least-squares line through them, with the lines of the coefficient
+//! +- one standard error pivoted at the mean eta_fl (`viscosity_trend.csv`'s first row),
+//! when there are three binders or more.
+//! Redrawn only when the summary or the code changed (provenance beside it).
 use anyhow::Result;
 use dem::output::{atomic_write, sha256_bytes};
 use figures::PALETTE;
@@ -10,13 +13,22 @@ use std::path::Path;
 /// One binder's slope: name, eta_fl (Pa s), slope, its standard error.
 pub type SlopePoint = (String, f64, f64, f64);
 
-pub fn write_slopes(out: &Path, points: &[SlopePoint], summary_sha256: &str) -> Result<()> {
+/// The trend line: intercept, coefficient per Pa s, its standard error.
+pub type TrendLine = (f64, f64, f64);
+
+pub fn write_slopes(
+    out: &Path,
+    points: &[SlopePoint],
+    line: Option<TrendLine>,
+    summary_sha256: &str,
+) -> Result<()> {
     if points.is_empty() {
         return Ok(());
     }
     let inputs = serde_json::json!({
         "code_version": crate::CODE_VERSION,
         "summary_csv_sha256": summary_sha256,
+        "trend_line": line.map(|(a, b, se)| [a, b, se]),
     });
     let input_sha256 = sha256_bytes(inputs.to_string().as_bytes());
     let png = out.join("slope_vs_viscosity.png");
@@ -31,6 +43,16 @@ pub fn write_slopes(out: &Path, points: &[SlopePoint], summary_sha256: &str) -> 
         x1 = x1.max(*x);
         y0 = y0.min(y - se);
         y1 = y1.max(y + se);
+    }
+    if let Some((a, b, se)) = line {
+        let xm = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
+        for s in [b - se, b, b + se] {
+            for x in [x0, x1] {
+                let y = a + b * xm + s * (x - xm);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
     }
     let (px, py) = (0.1 * (x1 - x0).max(0.01), 0.1 * (y1 - y0).max(0.1));
     let footer = format!(
@@ -59,6 +81,25 @@ pub fn write_slopes(out: &Path, points: &[SlopePoint], summary_sha256: &str) -> 
             .axis_desc_style(("sans-serif", 17))
             .draw()
             .map_err(e)?;
+        if let Some((a, b, se)) = line {
+            let xm = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
+            let ym = a + b * xm;
+            let style = ShapeStyle::from(&BLACK.mix(0.6)).stroke_width(2);
+            chart
+                .draw_series(LineSeries::new([(x0, a + b * x0), (x1, a + b * x1)], style))
+                .map_err(e)?
+                .label(format!(
+                    "least squares: {b:+.2} +- {se:.2} %Gmm/decade per Pa s (thin: +- 1 s.e.)"
+                ))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
+            // The coefficient's standard error as a pivot about the mean: the slopes
+            // b +- se drawn through (mean eta_fl, line value there).
+            for s in [b - se, b + se] {
+                let thin = ShapeStyle::from(&BLACK.mix(0.3)).stroke_width(1);
+                let ends = [(x0, ym + s * (x0 - xm)), (x1, ym + s * (x1 - xm))];
+                chart.draw_series(LineSeries::new(ends, thin)).map_err(e)?;
+            }
+        }
         for (k, (name, x, y, se)) in points.iter().enumerate() {
             let c = PALETTE[k % PALETTE.len()];
             let se = if se.is_finite() { *se } else { 0.0 };

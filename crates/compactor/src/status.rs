@@ -42,6 +42,9 @@ pub struct PairedDifference {
     pub last: f64,
     pub min: f64,
     pub max: f64,
+    /// How often the difference changed sign between consecutive common gyrations (zeros
+    /// skipped): a chaotic divergence crosses zero, a binder effect settles on one side.
+    pub sign_changes: u32,
 }
 
 #[derive(Debug, Clone)]
@@ -90,7 +93,7 @@ fn recent_pace(rows: &[GyrationRow]) -> Option<f64> {
 }
 
 /// phi_coarse of `rows` minus `reference`'s at each gyration both have.
-fn paired(rows: &[GyrationRow], reference: &[GyrationRow]) -> Option<PairedDifference> {
+pub(crate) fn paired(rows: &[GyrationRow], reference: &[GyrationRow]) -> Option<PairedDifference> {
     let diffs: Vec<f64> = rows
         .iter()
         .filter_map(|r| {
@@ -101,7 +104,13 @@ fn paired(rows: &[GyrationRow], reference: &[GyrationRow]) -> Option<PairedDiffe
         })
         .collect();
     let last = *diffs.last()?;
+    let signs: Vec<bool> = diffs
+        .iter()
+        .filter(|d| **d != 0.0)
+        .map(|d| *d > 0.0)
+        .collect();
     Some(PairedDifference {
+        sign_changes: signs.windows(2).filter(|w| w[0] != w[1]).count() as u32,
         common_gyrations: diffs.len() as u32,
         last,
         min: diffs.iter().copied().fold(f64::INFINITY, f64::min),
@@ -216,8 +225,8 @@ pub fn table(st: &Status) -> String {
         );
         if let Some(p) = s.paired {
             t += &format!(
-                "  {:+.5} ({:+.5}..{:+.5}, {} gyrations)",
-                p.last, p.min, p.max, p.common_gyrations
+                "  {:+.5} ({:+.5}..{:+.5}, {} gyrations, {} sign changes)",
+                p.last, p.min, p.max, p.common_gyrations, p.sign_changes
             );
         }
         t.push('\n');
@@ -275,6 +284,8 @@ mod tests {
         assert_eq!(p.common_gyrations, 3);
         assert!((p.last - 0.0005).abs() < 1e-12);
         assert!((p.min + 0.002).abs() < 1e-12 && (p.max - 0.001).abs() < 1e-12);
+        // +0.001, -0.002, +0.0005: two crossings.
+        assert_eq!(p.sign_changes, 2);
         assert!(paired(&rows, &[]).is_none());
     }
 }

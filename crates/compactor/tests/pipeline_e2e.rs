@@ -124,7 +124,13 @@ fn only_under(diff: &[String], allowed: &[String], what: &str) {
 /// A binder's own outputs plus what summarises every binder.
 fn binder_outputs(name: &str) -> Vec<String> {
     let mut v = vec![format!("compaction/tiny/{name}")];
-    for f in ["summary", "compaction_curves", "slope_vs_viscosity"] {
+    for f in [
+        "summary",
+        "compaction_curves",
+        "slope_vs_viscosity",
+        "viscosity_trend",
+        "pairs",
+    ] {
         v.push(format!("compaction/tiny/{f}"));
     }
     v.push("REPORT-tiny.md".into());
@@ -150,12 +156,19 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
         "compaction/tiny/summary.csv",
         "compaction/tiny/compaction_curves.png",
         "compaction/tiny/slope_vs_viscosity.png",
+        "compaction/tiny/viscosity_trend.csv",
         "REPORT-tiny.md",
     ] {
         assert!(results.join(f).exists(), "{f} missing after make pipeline");
     }
     let report = std::fs::read_to_string(results.join("REPORT-tiny.md")).unwrap();
     assert!(report.contains("| mu_1 |") && report.contains("![Fig. 7 analogue"));
+    let trend =
+        std::fs::read_to_string(results.join("compaction/tiny/viscosity_trend.csv")).unwrap();
+    assert!(
+        trend.contains(",2,0.24,0.33,,,0,,,too few binders"),
+        "{trend}"
+    );
     assert!(
         !report.contains("**NO**"),
         "a broken link in the report:\n{report}"
@@ -229,6 +242,15 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
         "{diff:?}"
     );
     only_under(&diff, &binder_outputs("third"), "adding binder `third`");
+    // Three binders: the trend with eta_fl has a line (two gave none), and the report says it.
+    let trend =
+        std::fs::read_to_string(results.join("compaction/tiny/viscosity_trend.csv")).unwrap();
+    assert!(
+        trend.contains("gmm_slope_percent_per_decade,3,0.24,0.35,"),
+        "{trend}"
+    );
+    let report = std::fs::read_to_string(results.join("REPORT-tiny.md")).unwrap();
+    assert!(report.contains("Trend with binder viscosity"), "{report}");
 
     // 5. One sweep point's target: that point, then the fit, then every binder.
     let moved = three.replace("inertial_number = 0.03\n", "inertial_number = 0.032\n");

@@ -33,6 +33,7 @@ pub mod runner;
 pub mod scene;
 pub mod simulation;
 pub mod slurm;
+pub mod stats;
 pub mod stress;
 pub mod timestep;
 pub mod walls;

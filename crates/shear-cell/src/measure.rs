@@ -232,16 +232,8 @@ pub fn block_stats(values: &[f64], blocks: usize) -> (f64, f64, Vec<f64>) {
     (mean, (var / b as f64).sqrt(), means)
 }
 
-/// Two-sided 95 % Student t quantiles for 1..=10 degrees of freedom (then ~1.96).
-const T975: [f64; 10] = [
-    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
-];
-
-/// The two-sided 95 % Student t quantile for `dof` degrees of freedom (1.96 past 10; dof 0
-/// has none, and gets the dof 1 value).
-pub fn t975(dof: usize) -> f64 {
-    T975.get(dof.max(1) - 1).copied().unwrap_or(1.96)
-}
+/// The two-sided 95 % Student t quantile (shared with the compactor's trend test).
+pub use dem::stats::t975;
 
 /// No drift between windows: the least-squares slope of the block means is not
 /// significantly different from zero (two-sided t-test at 95 %, the slope's error from the
