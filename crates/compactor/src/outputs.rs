@@ -488,8 +488,17 @@ fn write_summary(
         .filter(|t| t.coefficient_per_pa_s.is_finite())
         .map(|t| (t.intercept, t.coefficient_per_pa_s, t.stderr_per_pa_s));
     crate::slope_figure::write_slopes(out, &slopes, line, &summary_sha)?;
-    // Unchanged curves: nothing is rewritten.
-    if std::fs::read(out.join("summary.csv")).ok().as_deref() == Some(bytes.as_slice()) {
+    // Unchanged curves: nothing is rewritten. A curve rewritten with new bytes but the same
+    // summary (a rerun that changes only `wall_s`) still gets its new hash recorded.
+    let hashes = serde_json::Value::Object(hashes);
+    let prov_path = out.join("summary.provenance.json");
+    if holds(
+        &out.join("summary.csv"),
+        &bytes,
+        &prov_path,
+        "curves_sha256",
+        &hashes,
+    ) {
         return Ok(trends);
     }
     atomic_write(&out.join("summary.csv"), &bytes)?;
@@ -500,9 +509,21 @@ fn write_summary(
         "summary_csv_sha256": summary_sha,
         "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",
     });
-    atomic_write(
-        &out.join("summary.provenance.json"),
-        serde_json::to_string_pretty(&prov)?.as_bytes(),
-    )?;
+    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
     Ok(trends)
+}
+
+/// Whether `path` holds `bytes` and the provenance file beside it records `value` under
+/// `key` (what the file was made from): then neither needs rewriting.
+pub(crate) fn holds(
+    path: &Path,
+    bytes: &[u8],
+    provenance: &Path,
+    key: &str,
+    value: &serde_json::Value,
+) -> bool {
+    let recorded = std::fs::read_to_string(provenance)
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
+    std::fs::read(path).ok().as_deref() == Some(bytes) && recorded.is_some_and(|r| &r[key] == value)
 }

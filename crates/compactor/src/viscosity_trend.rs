@@ -266,14 +266,17 @@ fn pairs_csv(curves: &[BinderCurve], r: &BinderCurve) -> Result<Vec<u8>> {
     w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
 }
 
-/// `path` and `<stem>.provenance.json` beside it, unless `path` already holds `bytes`.
+/// `path` and `<stem>.provenance.json` beside it, unless `path` already holds `bytes` and
+/// its provenance names this summary.
 fn write_with_provenance(
     path: &Path,
     bytes: &[u8],
     summary_sha256: &str,
     method: &str,
 ) -> Result<()> {
-    if std::fs::read(path).ok().as_deref() == Some(bytes) {
+    let prov_path = path.with_extension("provenance.json");
+    let summary = serde_json::Value::from(summary_sha256);
+    if crate::outputs::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
         return Ok(());
     }
     atomic_write(path, bytes)?;
@@ -285,10 +288,7 @@ fn write_with_provenance(
         "paper_finding": PAPER_FINDING,
         "method": method,
     });
-    atomic_write(
-        &path.with_extension("provenance.json"),
-        serde_json::to_string_pretty(&prov)?.as_bytes(),
-    )?;
+    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
     Ok(())
 }
 
@@ -385,6 +385,10 @@ mod tests {
         assert!(std::fs::read_to_string(&prov)
             .unwrap()
             .contains("\"summary_csv_sha256\": \"abc\""));
+        // The same trend from another summary: the provenance names the new one.
+        write(dir.path(), &curves, Some("a"), "def").unwrap();
+        let again = std::fs::read_to_string(&prov).unwrap();
+        assert!(again.contains("\"summary_csv_sha256\": \"def\""), "{again}");
         // No reference curve: no pairs file is written.
         let other = tempfile::tempdir().unwrap();
         write(other.path(), &curves, Some("zz"), "abc").unwrap();

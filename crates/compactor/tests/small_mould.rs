@@ -229,4 +229,17 @@ fn small_mould_compacts_under_its_pressure() {
         strip(std::fs::read_to_string(out.join("b240.csv")).unwrap()),
         strip(std::fs::read_to_string(out2.join("b240.csv")).unwrap())
     );
+    // A curve rewritten with only new wall times leaves summary.csv's bytes as they were,
+    // yet the summary's provenance must record the new curve's hash (it kept the old one
+    // until stop 31, and `make audit` failed on the committed quick results).
+    std::fs::copy(out2.join("b240.csv"), out.join("b240.csv")).unwrap();
+    compactor::outputs::summarise(&cfg, &opts(&out, None)).unwrap();
+    let prov: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("summary.provenance.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(
+        prov["curves_sha256"]["b240.csv"],
+        dem::output::sha256_file(&out.join("b240.csv")).unwrap()
+    );
 }
