@@ -15,6 +15,7 @@ pub mod report;
 pub mod run;
 pub mod slope_figure;
 pub mod status;
+pub mod summary;
 pub mod viscosity_trend;
 
 pub const CODE_VERSION: &str = concat!("compactor ", env!("CARGO_PKG_VERSION"));

@@ -131,7 +131,7 @@ fn run(cmd: Cmd) -> Result<()> {
             print!("{}", compactor::status::table(&st));
         }
         Cmd::Summary { input: i, out } => {
-            compactor::outputs::summarise(&i.config, &i.reading(out))?;
+            compactor::summary::summarise(&i.config, &i.reading(out))?;
         }
         Cmd::Plan {
             input: i,

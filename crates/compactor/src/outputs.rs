@@ -257,7 +257,7 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
     // One binder (a cluster task, or one of several run at once): the summary is left to
     // `compactor summary` or a run over every binder, so that tasks never race on it.
     if only.is_none() {
-        write_summary(&cfg, &binders, out, measured.as_ref())?;
+        crate::summary::write_summary(&cfg, &binders, out, measured.as_ref())?;
     }
     Ok(true)
 }
@@ -332,44 +332,6 @@ pub(crate) fn filling_binder<'a>(
     }
 }
 
-/// `compactor summary`: `DIR/summary.csv` and the figures from the curves already in `DIR`
-/// (nothing is simulated; rewritten only when a curve changed).
-pub fn summarise(config: &Path, opts: &RunOptions) -> Result<()> {
-    let c = crate::config::load_file(config, opts.preset.as_deref(), opts.closure.as_deref())?;
-    std::fs::create_dir_all(&opts.out)
-        .with_context(|| format!("creating {}", opts.out.display()))?;
-    for t in write_summary(&c.coarse, &c.binders, &opts.out, c.measured.as_ref())? {
-        println!("{}", trend_line(&t));
-    }
-    Ok(())
-}
-
-/// One trend for the terminal.
-fn trend_line(t: &crate::viscosity_trend::Trend) -> String {
-    let line = if t.coefficient_per_pa_s.is_finite() {
-        format!(
-            "{:+.4} +- {:.4} per Pa s ({} dof, t_975 {:.3}; {:+.4} over eta_fl {}..{} Pa s): ",
-            t.coefficient_per_pa_s,
-            t.stderr_per_pa_s,
-            t.dof,
-            t.t_975,
-            t.change_over_range(),
-            t.eta_fl_min_pa_s,
-            t.eta_fl_max_pa_s
-        )
-    } else {
-        String::new()
-    };
-    format!(
-        "trend of {} with eta_fl over {} binders: {line}{} (the paper: {}; agrees: {})",
-        t.quantity,
-        t.binders,
-        t.verdict.label(),
-        crate::viscosity_trend::PAPER_FINDING,
-        t.verdict.agrees_with_paper()
-    )
-}
-
 /// Whether `output` exists and the provenance file beside it records `input_sha256`: then
 /// the output is current and is not rewritten.
 pub(crate) fn unchanged(provenance: &Path, input_sha256: &str, output: &Path) -> bool {
@@ -403,127 +365,4 @@ fn regime_summary(rows: &[crate::run::GyrationRow]) -> serde_json::Value {
         "shear_rate_ceiling_force_change_min_max": range(&|r| r.shear_rate_ceiling_force_change),
         "plate_pressure_pa_min_max": range(&|r| Some(r.plate_pressure_pa)),
     })
-}
-
-/// `DIR/summary.csv` over every binder of the config that has a curve: compaction slopes
-/// (%Gmm and phi_coarse per decade of N, least squares, standard errors) and the gyrations
-/// to each of `summary_gmm_percent`; with `summary.provenance.json` (each curve's SHA-256);
-/// the figures of the curves ([`crate::figure`]) and the slopes, and the trend with eta_fl
-/// ([`crate::viscosity_trend`]), which it returns.
-fn write_summary(
-    cfg: &crate::config::CoarseConfig,
-    binders: &[crate::config::Binder],
-    out: &Path,
-    measured: Option<&crate::figure::MeasuredCurves>,
-) -> Result<Vec<crate::viscosity_trend::Trend>> {
-    let mut header = vec![
-        "binder".to_string(),
-        "eta_fl_pa_s".into(),
-        "gyrations".into(),
-        "gmm_slope_percent_per_decade".into(),
-        "gmm_slope_stderr".into(),
-        "phi_coarse_slope_per_decade".into(),
-        "phi_coarse_slope_stderr".into(),
-        "final_gmm_percent".into(),
-        "final_phi_coarse".into(),
-    ];
-    for t in &cfg.summary_gmm_percent {
-        header.push(format!("gyrations_to_{t}_gmm_percent"));
-    }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&header)?;
-    let mut hashes = serde_json::Map::new();
-    let mut curves: Vec<crate::figure::Curve> = Vec::new();
-    let mut slopes: Vec<crate::slope_figure::SlopePoint> = Vec::new();
-    let mut finished: Vec<crate::viscosity_trend::BinderCurve> = Vec::new();
-    for b in binders {
-        let path = out.join(format!("{}.csv", b.name));
-        let Ok(bytes) = std::fs::read(&path) else {
-            continue;
-        };
-        hashes.insert(format!("{}.csv", b.name), sha256_bytes(&bytes).into());
-        let rows = parse_rows(&bytes, &path)?;
-        let n: Vec<f64> = rows.iter().map(|r| r.gyration as f64).collect();
-        let gmm: Vec<f64> = rows.iter().map(|r| r.gmm_percent).collect();
-        let phi: Vec<f64> = rows.iter().map(|r| r.phi_coarse).collect();
-        curves.push((
-            b.name.clone(),
-            n.iter().copied().zip(gmm.iter().copied()).collect(),
-        ));
-        let f = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
-        let sg = crate::curve::slope(&n, &gmm);
-        let sp = crate::curve::slope(&n, &phi);
-        if let Some((s, se, _)) = sg {
-            slopes.push((b.name.clone(), b.eta_fl_pa_s, s, se));
-        }
-        let mut rec = vec![
-            b.name.clone(),
-            b.eta_fl_pa_s.to_string(),
-            rows.len().to_string(),
-            f(sg.map(|s| s.0)),
-            f(sg.map(|s| s.1)),
-            f(sp.map(|s| s.0)),
-            f(sp.map(|s| s.1)),
-            f(gmm.last().copied()),
-            f(phi.last().copied()),
-        ];
-        for t in &cfg.summary_gmm_percent {
-            rec.push(f(crate::curve::gyrations_to(&n, &gmm, *t)));
-        }
-        w.write_record(&rec)?;
-        finished.push(crate::viscosity_trend::BinderCurve {
-            name: b.name.clone(),
-            eta_fl_pa_s: b.eta_fl_pa_s,
-            rows,
-            gmm_slope: sg.map(|s| (s.0, s.1)),
-        });
-    }
-    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let summary_sha = sha256_bytes(&bytes);
-    let reference = cfg.levers.filling_binder.as_deref();
-    let trends = crate::viscosity_trend::write(out, &finished, reference, &summary_sha)?;
-    crate::figure::write_curves(out, &curves, &hashes, measured)?;
-    let line = trends
-        .first()
-        .filter(|t| t.coefficient_per_pa_s.is_finite())
-        .map(|t| (t.intercept, t.coefficient_per_pa_s, t.stderr_per_pa_s));
-    crate::slope_figure::write_slopes(out, &slopes, line, &summary_sha)?;
-    // Unchanged curves: nothing is rewritten. A curve rewritten with new bytes but the same
-    // summary (a rerun that changes only `wall_s`) still gets its new hash recorded.
-    let hashes = serde_json::Value::Object(hashes);
-    let prov_path = out.join("summary.provenance.json");
-    if holds(
-        &out.join("summary.csv"),
-        &bytes,
-        &prov_path,
-        "curves_sha256",
-        &hashes,
-    ) {
-        return Ok(trends);
-    }
-    atomic_write(&out.join("summary.csv"), &bytes)?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "build_commit": dem::BUILD_COMMIT,
-        "curves_sha256": hashes,
-        "summary_csv_sha256": summary_sha,
-        "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",
-    });
-    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
-    Ok(trends)
-}
-
-/// Whether `path` holds `bytes` and the provenance file beside it records `value` under
-/// `key` (what the file was made from): then neither needs rewriting.
-pub(crate) fn holds(
-    path: &Path,
-    bytes: &[u8],
-    provenance: &Path,
-    key: &str,
-    value: &serde_json::Value,
-) -> bool {
-    let recorded = std::fs::read_to_string(provenance)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    std::fs::read(path).ok().as_deref() == Some(bytes) && recorded.is_some_and(|r| &r[key] == value)
 }

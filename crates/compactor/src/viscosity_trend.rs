@@ -276,7 +276,7 @@ fn write_with_provenance(
 ) -> Result<()> {
     let prov_path = path.with_extension("provenance.json");
     let summary = serde_json::Value::from(summary_sha256);
-    if crate::outputs::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
+    if crate::summary::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
         return Ok(());
     }
     atomic_write(path, bytes)?;

@@ -233,7 +233,7 @@ fn small_mould_compacts_under_its_pressure() {
     // yet the summary's provenance must record the new curve's hash (it kept the old one
     // until stop 31, and `make audit` failed on the committed quick results).
     std::fs::copy(out2.join("b240.csv"), out.join("b240.csv")).unwrap();
-    compactor::outputs::summarise(&cfg, &opts(&out, None)).unwrap();
+    compactor::summary::summarise(&cfg, &opts(&out, None)).unwrap();
     let prov: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.join("summary.provenance.json")).unwrap(),
     )
