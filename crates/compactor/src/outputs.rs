@@ -340,9 +340,27 @@ pub(crate) fn unchanged(provenance: &Path, input_sha256: &str, output: &Path) ->
 
 /// Whether the provenance file records `input_sha256` (None: no readable provenance).
 pub(crate) fn records_input(provenance: &Path, input_sha256: &str) -> Option<bool> {
+    Some(recorded(provenance, "input_sha256")? == input_sha256)
+}
+
+/// Whether `path` holds `bytes` and the provenance file beside it records `value` under
+/// `key` (what the file was made from): then neither needs rewriting.
+pub(crate) fn holds(
+    path: &Path,
+    bytes: &[u8],
+    provenance: &Path,
+    key: &str,
+    value: &serde_json::Value,
+) -> bool {
+    std::fs::read(path).ok().as_deref() == Some(bytes)
+        && recorded(provenance, key).as_ref() == Some(value)
+}
+
+/// The value under `key` in a provenance file (None: no readable provenance).
+fn recorded(provenance: &Path, key: &str) -> Option<serde_json::Value> {
     let text = std::fs::read_to_string(provenance).ok()?;
     let old: serde_json::Value = serde_json::from_str(&text).ok()?;
-    Some(old["input_sha256"] == input_sha256)
+    Some(old[key].clone())
 }
 
 /// Ranges over the gyrations of the measured regime (the levers' consequences).

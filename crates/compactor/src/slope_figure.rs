@@ -44,15 +44,19 @@ pub fn write_slopes(
         y0 = y0.min(y - se);
         y1 = y1.max(y + se);
     }
-    if let Some((a, b, se)) = line {
+    // The fitted line and, pivoted at the mean eta_fl, the lines of its coefficient +- one
+    // standard error: each as its two ends over the points' eta_fl range.
+    let lines: Vec<[(f64, f64); 2]> = line.map_or_else(Vec::new, |(a, b, se)| {
         let xm = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
-        for s in [b - se, b, b + se] {
-            for x in [x0, x1] {
-                let y = a + b * xm + s * (x - xm);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
-            }
-        }
+        let ym = a + b * xm;
+        [b, b - se, b + se]
+            .iter()
+            .map(|s| [(x0, ym + s * (x0 - xm)), (x1, ym + s * (x1 - xm))])
+            .collect()
+    });
+    for (_, y) in lines.iter().flatten() {
+        y0 = y0.min(*y);
+        y1 = y1.max(*y);
     }
     let (px, py) = (0.1 * (x1 - x0).max(0.01), 0.1 * (y1 - y0).max(0.1));
     let footer = format!(
@@ -81,23 +85,18 @@ pub fn write_slopes(
             .axis_desc_style(("sans-serif", 17))
             .draw()
             .map_err(e)?;
-        if let Some((a, b, se)) = line {
-            let xm = points.iter().map(|p| p.1).sum::<f64>() / points.len() as f64;
-            let ym = a + b * xm;
+        if let (Some((_, b, se)), [fitted, band @ ..]) = (line, lines.as_slice()) {
             let style = ShapeStyle::from(&BLACK.mix(0.6)).stroke_width(2);
             chart
-                .draw_series(LineSeries::new([(x0, a + b * x0), (x1, a + b * x1)], style))
+                .draw_series(LineSeries::new(*fitted, style))
                 .map_err(e)?
                 .label(format!(
                     "least squares: {b:+.2} +- {se:.2} %Gmm/decade per Pa s (thin: +- 1 s.e.)"
                 ))
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], style));
-            // The coefficient's standard error as a pivot about the mean: the slopes
-            // b +- se drawn through (mean eta_fl, line value there).
-            for s in [b - se, b + se] {
-                let thin = ShapeStyle::from(&BLACK.mix(0.3)).stroke_width(1);
-                let ends = [(x0, ym + s * (x0 - xm)), (x1, ym + s * (x1 - xm))];
-                chart.draw_series(LineSeries::new(ends, thin)).map_err(e)?;
+            let thin = ShapeStyle::from(&BLACK.mix(0.3)).stroke_width(1);
+            for ends in band {
+                chart.draw_series(LineSeries::new(*ends, thin)).map_err(e)?;
             }
         }
         for (k, (name, x, y, se)) in points.iter().enumerate() {

@@ -2,7 +2,7 @@
 //! `summary.csv` (slopes, final values, gyrations to given densities), the figures, and the
 //! trend with eta_fl ([`crate::viscosity_trend`]). Nothing is simulated; files are rewritten
 //! only when what they are made from changed.
-use crate::outputs::{parse_rows, RunOptions};
+use crate::outputs::{holds, parse_rows, RunOptions};
 use anyhow::{Context, Result};
 use dem::output::{atomic_write, sha256_bytes};
 use std::path::Path;
@@ -74,7 +74,6 @@ pub(crate) fn write_summary(
     w.write_record(&header)?;
     let mut hashes = serde_json::Map::new();
     let mut curves: Vec<crate::figure::Curve> = Vec::new();
-    let mut slopes: Vec<crate::slope_figure::SlopePoint> = Vec::new();
     let mut finished: Vec<crate::viscosity_trend::BinderCurve> = Vec::new();
     for b in binders {
         let path = out.join(format!("{}.csv", b.name));
@@ -93,9 +92,6 @@ pub(crate) fn write_summary(
         let f = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
         let sg = crate::curve::slope(&n, &gmm);
         let sp = crate::curve::slope(&n, &phi);
-        if let Some((s, se, _)) = sg {
-            slopes.push((b.name.clone(), b.eta_fl_pa_s, s, se));
-        }
         let mut rec = vec![
             b.name.clone(),
             b.eta_fl_pa_s.to_string(),
@@ -127,6 +123,13 @@ pub(crate) fn write_summary(
         .first()
         .filter(|t| t.coefficient_per_pa_s.is_finite())
         .map(|t| (t.intercept, t.coefficient_per_pa_s, t.stderr_per_pa_s));
+    let slopes: Vec<crate::slope_figure::SlopePoint> = finished
+        .iter()
+        .filter_map(|c| {
+            c.gmm_slope
+                .map(|(s, se)| (c.name.clone(), c.eta_fl_pa_s, s, se))
+        })
+        .collect();
     crate::slope_figure::write_slopes(out, &slopes, line, &summary_sha)?;
     // Unchanged curves: nothing is rewritten. A curve rewritten with new bytes but the same
     // summary (a rerun that changes only `wall_s`) still gets its new hash recorded.
@@ -151,19 +154,4 @@ pub(crate) fn write_summary(
     });
     atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
     Ok(trends)
-}
-
-/// Whether `path` holds `bytes` and the provenance file beside it records `value` under
-/// `key` (what the file was made from): then neither needs rewriting.
-pub(crate) fn holds(
-    path: &Path,
-    bytes: &[u8],
-    provenance: &Path,
-    key: &str,
-    value: &serde_json::Value,
-) -> bool {
-    let recorded = std::fs::read_to_string(provenance)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok());
-    std::fs::read(path).ok().as_deref() == Some(bytes) && recorded.is_some_and(|r| &r[key] == value)
 }

@@ -132,20 +132,14 @@ pub fn trend(quantity: &'static str, eta: &[f64], y: &[f64]) -> Trend {
 
 /// The trends of the compaction slope and of the last gyration's %Gmm over `curves`.
 pub fn trends(curves: &[BinderCurve]) -> Vec<Trend> {
-    let with_slope: Vec<&BinderCurve> = curves.iter().filter(|c| c.gmm_slope.is_some()).collect();
-    let eta: Vec<f64> = with_slope.iter().map(|c| c.eta_fl_pa_s).collect();
-    let slope: Vec<f64> = with_slope
+    let (eta, slope): (Vec<f64>, Vec<f64>) = curves
         .iter()
-        .filter_map(|c| c.gmm_slope)
-        .map(|s| s.0)
-        .collect();
-    let last: Vec<&BinderCurve> = curves.iter().filter(|c| !c.rows.is_empty()).collect();
-    let eta_last: Vec<f64> = last.iter().map(|c| c.eta_fl_pa_s).collect();
-    let gmm_last: Vec<f64> = last
+        .filter_map(|c| c.gmm_slope.map(|s| (c.eta_fl_pa_s, s.0)))
+        .unzip();
+    let (eta_last, gmm_last): (Vec<f64>, Vec<f64>) = curves
         .iter()
-        .filter_map(|c| c.rows.last())
-        .map(|r| r.gmm_percent)
-        .collect();
+        .filter_map(|c| c.rows.last().map(|r| (c.eta_fl_pa_s, r.gmm_percent)))
+        .unzip();
     vec![
         trend("gmm_slope_percent_per_decade", &eta, &slope),
         trend("final_gmm_percent", &eta_last, &gmm_last),
@@ -276,7 +270,7 @@ fn write_with_provenance(
 ) -> Result<()> {
     let prov_path = path.with_extension("provenance.json");
     let summary = serde_json::Value::from(summary_sha256);
-    if crate::summary::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
+    if crate::outputs::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
         return Ok(());
     }
     atomic_write(path, bytes)?;
