@@ -10,6 +10,15 @@ use figures::PALETTE;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The layout, in the figure's input hash: a committed figure drawn by an older layout is
+/// redrawn (2: room above the data for the legend).
+const LAYOUT: u32 = 2;
+const MARGIN_PX: u32 = 12;
+const X_LABEL_PX: u32 = 48;
+const CAPTION_PX: u32 = 30;
+/// The plot's height in pixels: the figure less its footer, margins, caption and x labels.
+const PLOT_PX: u32 = figures::SIZE.1 - figures::FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
+
 /// One binder's slope: name, eta_fl (Pa s), slope, its standard error.
 pub type SlopePoint = (String, f64, f64, f64);
 
@@ -27,6 +36,7 @@ pub fn write_slopes(
     }
     let inputs = serde_json::json!({
         "code_version": crate::CODE_VERSION,
+        "layout": LAYOUT,
         "summary_csv_sha256": summary_sha256,
         "trend_line": line.map(|(a, b, se)| [a, b, se]),
     });
@@ -59,6 +69,10 @@ pub fn write_slopes(
         y1 = y1.max(*y);
     }
     let (px, py) = (0.1 * (x1 - x0).max(0.01), 0.1 * (y1 - y0).max(0.1));
+    // Room above the data for the legend: the fitted line's row and one per binder.
+    let (lo, hi) = (y0 - py, y1 + py);
+    let hi =
+        figures::top_clear_of_legend(lo, hi, points.len() + usize::from(line.is_some()), PLOT_PX);
     let footer = format!(
         "{} · summary.csv sha256 {}",
         crate::CODE_VERSION,
@@ -71,10 +85,10 @@ pub fn write_slopes(
                 "Compaction slope against binder viscosity",
                 ("sans-serif", 22),
             )
-            .margin(12)
-            .x_label_area_size(48)
+            .margin(MARGIN_PX)
+            .x_label_area_size(X_LABEL_PX)
             .y_label_area_size(72)
-            .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+            .build_cartesian_2d((x0 - px)..(x1 + px), lo..hi)
             .map_err(e)?;
         chart
             .configure_mesh()

@@ -21,7 +21,7 @@ pub const PALETTE: [RGBColor; 6] = [
 
 /// Figure size in pixels, and the height of the footer strip.
 pub const SIZE: (u32, u32) = (900, 640);
-const FOOTER_PX: u32 = 30;
+pub const FOOTER_PX: u32 = 30;
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -72,6 +72,22 @@ fn draw_into(
             .map_err(|e| format!("writing {}: {e}", tmp.display()))?;
     }
     Ok(())
+}
+
+/// The top of a y range [lo, hi] raised so that data up to `hi` stay below the legend
+/// [`draw_legend`] puts in the upper left, for a legend of `rows` series on a plot
+/// `plot_px` pixels high. Without it a point near the top of the range can sit under the
+/// legend box (the 150 mm slope figure's first binder did). The legend's height is the one
+/// measured on the rendered figures (about 19.5 px a row at its 15 px font, plus the box's
+/// padding), with a few pixels to spare.
+pub fn top_clear_of_legend(lo: f64, hi: f64, rows: usize, plot_px: u32) -> f64 {
+    if rows == 0 || hi <= lo {
+        return hi;
+    }
+    let legend_px = 20.0 * rows as f64 + 12.0 + 8.0;
+    // The data keep at least a third of the plot, however many series the legend lists.
+    let data_share = (1.0 - legend_px / plot_px as f64).max(1.0 / 3.0);
+    lo + (hi - lo) / data_share
 }
 
 /// The legend of a chart in the pipeline's one style (upper left, translucent box).
@@ -142,6 +158,18 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
+    /// The raised top leaves the legend's share of the plot above the data, and nothing
+    /// changes without a legend.
+    #[test]
+    fn the_data_stay_below_the_legend() {
+        let top = super::top_clear_of_legend(1.0, 2.0, 4, 500);
+        // 4 rows: 100 px of 500, so the data's range is 80 % of the axis.
+        assert!(((2.0 - 1.0) / (top - 1.0) - 0.8).abs() < 1e-12);
+        assert_eq!(super::top_clear_of_legend(1.0, 2.0, 0, 500), 2.0);
+        // A legend taller than the plot still leaves the data a third of it.
+        assert!((super::top_clear_of_legend(0.0, 1.0, 40, 500) - 3.0).abs() < 1e-12);
+    }
+
     #[test]
     fn log_ticks_are_1_2_3_5_in_a_narrow_range_and_decades_in_a_wide_one() {
         let t = super::log_ticks(0.18, 2.6);
