@@ -13,11 +13,6 @@ use std::path::Path;
 /// The layout, in the figure's input hash: a committed figure drawn by an older layout is
 /// redrawn (2: room above the data for the legend).
 const LAYOUT: u32 = 2;
-const MARGIN_PX: u32 = 12;
-const X_LABEL_PX: u32 = 48;
-const CAPTION_PX: u32 = 30;
-/// The plot's height in pixels: the figure less its footer, margins, caption and x labels.
-const PLOT_PX: u32 = figures::SIZE.1 - figures::FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
 
 /// One binder's slope: name, eta_fl (Pa s), slope, its standard error.
 pub type SlopePoint = (String, f64, f64, f64);
@@ -71,8 +66,7 @@ pub fn write_slopes(
     let (px, py) = (0.1 * (x1 - x0).max(0.01), 0.1 * (y1 - y0).max(0.1));
     // Room above the data for the legend: the fitted line's row and one per binder.
     let (lo, hi) = (y0 - py, y1 + py);
-    let hi =
-        figures::top_clear_of_legend(lo, hi, points.len() + usize::from(line.is_some()), PLOT_PX);
+    let hi = figures::top_clear_of_legend(lo, hi, points.len() + usize::from(line.is_some()));
     let footer = format!(
         "{} · summary.csv sha256 {}",
         crate::CODE_VERSION,
@@ -85,8 +79,8 @@ pub fn write_slopes(
                 "Compaction slope against binder viscosity",
                 ("sans-serif", 22),
             )
-            .margin(MARGIN_PX)
-            .x_label_area_size(X_LABEL_PX)
+            .margin(figures::MARGIN_PX)
+            .x_label_area_size(figures::X_LABEL_PX)
             .y_label_area_size(72)
             .build_cartesian_2d((x0 - px)..(x1 + px), lo..hi)
             .map_err(e)?;

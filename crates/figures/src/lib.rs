@@ -21,7 +21,14 @@ pub const PALETTE: [RGBColor; 6] = [
 
 /// Figure size in pixels, and the height of the footer strip.
 pub const SIZE: (u32, u32) = (900, 640);
-pub const FOOTER_PX: u32 = 30;
+const FOOTER_PX: u32 = 30;
+/// The chart layout the pipeline's figures use (`ChartBuilder` margin, x-label area, and
+/// the height a 22 px caption takes), so that legend room is computed from the same numbers.
+pub const MARGIN_PX: u32 = 12;
+pub const X_LABEL_PX: u32 = 48;
+const CAPTION_PX: u32 = 30;
+/// The plot's height in pixels: the figure less its footer, margins, caption and x labels.
+const PLOT_PX: u32 = SIZE.1 - FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -75,12 +82,16 @@ fn draw_into(
 }
 
 /// The top of a y range [lo, hi] raised so that data up to `hi` stay below the legend
-/// [`draw_legend`] puts in the upper left, for a legend of `rows` series on a plot
-/// `plot_px` pixels high. Without it a point near the top of the range can sit under the
+/// [`draw_legend`] puts in the upper left, for a legend of `rows` series on a chart of
+/// this layout. Without it a point near the top of the range can sit under the
 /// legend box (the 150 mm slope figure's first binder did). The legend's height is the one
 /// measured on the rendered figures (about 19.5 px a row at its 15 px font, plus the box's
 /// padding), with a few pixels to spare.
-pub fn top_clear_of_legend(lo: f64, hi: f64, rows: usize, plot_px: u32) -> f64 {
+pub fn top_clear_of_legend(lo: f64, hi: f64, rows: usize) -> f64 {
+    top_clear_of_legend_on(lo, hi, rows, PLOT_PX)
+}
+
+fn top_clear_of_legend_on(lo: f64, hi: f64, rows: usize, plot_px: u32) -> f64 {
     if rows == 0 || hi <= lo {
         return hi;
     }
@@ -162,12 +173,12 @@ mod tests {
     /// changes without a legend.
     #[test]
     fn the_data_stay_below_the_legend() {
-        let top = super::top_clear_of_legend(1.0, 2.0, 4, 500);
+        let top = super::top_clear_of_legend_on(1.0, 2.0, 4, 500);
         // 4 rows: 100 px of 500, so the data's range is 80 % of the axis.
         assert!(((2.0 - 1.0) / (top - 1.0) - 0.8).abs() < 1e-12);
-        assert_eq!(super::top_clear_of_legend(1.0, 2.0, 0, 500), 2.0);
+        assert_eq!(super::top_clear_of_legend_on(1.0, 2.0, 0, 500), 2.0);
         // A legend taller than the plot still leaves the data a third of it.
-        assert!((super::top_clear_of_legend(0.0, 1.0, 40, 500) - 3.0).abs() < 1e-12);
+        assert!((super::top_clear_of_legend_on(0.0, 1.0, 40, 500) - 3.0).abs() < 1e-12);
     }
 
     #[test]
