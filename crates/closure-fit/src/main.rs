@@ -136,9 +136,10 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
         bail!("sweep file {} given twice", w[0].1.display());
     }
     let paths: Vec<PathBuf> = named.into_iter().map(|(_, p)| p).collect();
-    // The fit's own input hash (code, options, every sweep file's bytes, where it writes):
-    // when residuals.provenance.json records it and the outputs exist, nothing is refitted
-    // or rewritten (`make pipeline` reruns a stage only when its inputs changed).
+    // The fit's own input hash (code, options, every sweep file's bytes, where it writes,
+    // the figures' layout): when residuals.provenance.json records it and the outputs
+    // exist, nothing is refitted or rewritten (`make pipeline` reruns a stage only when
+    // its inputs changed).
     let prov_path = dir.join("residuals.provenance.json");
     let res_path = dir.join("residuals.csv");
     let input_sha256 = {
@@ -152,6 +153,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
             "sweeps": files,
             "out": out.display().to_string(),
             "plots": plots_dir.as_ref().map(|p| p.display().to_string()),
+            "plots_layout": plots_dir.as_ref().map(|_| plots::LAYOUT),
         });
         dem::output::sha256_bytes(inputs.to_string().as_bytes())
     };

@@ -91,9 +91,9 @@ where
         let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
         let mut chart = ChartBuilder::on(main)
             .caption(title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(72)
+            .margin(figures::MARGIN_PX)
+            .x_label_area_size(figures::X_LABEL_PX)
+            .y_label_area_size(figures::Y_LABEL_PX)
             .build_cartesian_2d(x, y)
             .map_err(e)?;
         chart
@@ -130,7 +130,20 @@ where
                 .label(label.as_str())
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
         }
-        figures::draw_legend(&mut chart)
+        // Every marker, error-bar end and curve sample, so the legend sits where none is.
+        let labels: Vec<&str> = std::iter::once(s.curve_label.as_str())
+            .chain(s.points.iter().map(|(label, _)| label.as_str()))
+            .collect();
+        let data: Vec<(f64, f64)> = s
+            .curve
+            .iter()
+            .copied()
+            .chain(s.points.iter().flat_map(|(_, pts)| {
+                pts.iter()
+                    .flat_map(|&(x, y, lo, hi)| [(x, y), (x, lo), (x, hi)])
+            }))
+            .collect();
+        figures::draw_legend_clear_of(&mut chart, &labels, &data)
     })
     .map_err(|m| io(path, m))
 }
@@ -144,7 +157,11 @@ fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
     v.fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)))
 }
 
-/// Write the three figures into `dir` (created if missing).
+/// The figures' layout, in the fit's input hash, so that figures drawn by an older layout
+/// are redrawn (the fit with them) when `--plots` is given (2: the legend in the corner
+/// that covers the fewest data).
+pub const LAYOUT: u32 = 2;
+
 /// The files [`write_plots`] writes.
 pub const FILES: [&str; 3] = [
     "fig5_mu_eff_vs_k.png",
@@ -152,6 +169,7 @@ pub const FILES: [&str; 3] = [
     "fig6_mu_over_k_vs_phi.png",
 ];
 
+/// Write the three figures into `dir` (created if missing).
 pub fn write_plots(dir: &Path, data: &SweepData, o: &Outcome, footer: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     let p = &o.params;

@@ -123,9 +123,9 @@ pub fn write_curves(
         let e = |e: plotters::drawing::DrawingAreaErrorKind<_>| e.to_string();
         let mut chart = ChartBuilder::on(area)
             .caption("Compaction curves (Fig. 7 analogue)", ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(48)
-            .y_label_area_size(72)
+            .margin(figures::MARGIN_PX)
+            .x_label_area_size(figures::X_LABEL_PX)
+            .y_label_area_size(figures::Y_LABEL_PX)
             .build_cartesian_2d((1.0..n_max * 1.1).log_scale(), (lo - pad)..(hi + pad))
             .map_err(e)?;
         chart

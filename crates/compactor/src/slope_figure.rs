@@ -81,7 +81,7 @@ pub fn write_slopes(
             )
             .margin(figures::MARGIN_PX)
             .x_label_area_size(figures::X_LABEL_PX)
-            .y_label_area_size(72)
+            .y_label_area_size(figures::Y_LABEL_PX)
             .build_cartesian_2d((x0 - px)..(x1 + px), lo..hi)
             .map_err(e)?;
         chart

@@ -6,6 +6,9 @@ use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
+mod legend;
+pub use legend::draw_legend_clear_of;
+
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
@@ -22,10 +25,11 @@ pub const PALETTE: [RGBColor; 6] = [
 /// Figure size in pixels, and the height of the footer strip.
 pub const SIZE: (u32, u32) = (900, 640);
 const FOOTER_PX: u32 = 30;
-/// The chart layout the pipeline's figures use (`ChartBuilder` margin, x-label area, and
+/// The chart layout the pipeline's figures use (`ChartBuilder` margin, x- and y-label areas, and
 /// the height a 22 px caption takes), so that legend room is computed from the same numbers.
 pub const MARGIN_PX: u32 = 12;
 pub const X_LABEL_PX: u32 = 48;
+pub const Y_LABEL_PX: u32 = 72;
 const CAPTION_PX: u32 = 30;
 /// The plot's height in pixels: the figure less its footer, margins, caption and x labels.
 const PLOT_PX: u32 = SIZE.1 - FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
@@ -107,12 +111,24 @@ where
     DB: DrawingBackend + 'a,
     CT: plotters::coord::CoordTranslate,
 {
+    draw_legend_at(chart, SeriesLabelPosition::UpperLeft)
+}
+
+/// The legend in the pipeline's one style (translucent box) at `corner`.
+fn draw_legend_at<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    corner: SeriesLabelPosition,
+) -> Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 15))
-        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", legend::FONT_PX))
+        .position(corner)
         .draw()
         .map_err(|e| e.to_string())
 }
