@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Once;
 
 mod legend;
-pub use legend::draw_legend_clear_of;
+pub use legend::{draw_legend, draw_legend_clear_of, top_clear_of_legend};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
@@ -32,7 +32,7 @@ pub const X_LABEL_PX: u32 = 48;
 pub const Y_LABEL_PX: u32 = 72;
 const CAPTION_PX: u32 = 30;
 /// The plot's height in pixels: the figure less its footer, margins, caption and x labels.
-const PLOT_PX: u32 = SIZE.1 - FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
+pub(crate) const PLOT_PX: u32 = SIZE.1 - FOOTER_PX - 2 * MARGIN_PX - CAPTION_PX - X_LABEL_PX;
 
 fn register_font() {
     REGISTER.call_once(|| {
@@ -83,54 +83,6 @@ fn draw_into(
             .map_err(|e| format!("writing {}: {e}", tmp.display()))?;
     }
     Ok(())
-}
-
-/// The top of a y range [lo, hi] raised so that data up to `hi` stay below the legend
-/// [`draw_legend`] puts in the upper left, for a legend of `rows` series on a chart of
-/// this layout. Without it a point near the top of the range can sit under the
-/// legend box (the 150 mm slope figure's first binder did). The legend's height is the one
-/// measured on the rendered figures (about 19.5 px a row at its 15 px font, plus the box's
-/// padding), with a few pixels to spare.
-pub fn top_clear_of_legend(lo: f64, hi: f64, rows: usize) -> f64 {
-    top_clear_of_legend_on(lo, hi, rows, PLOT_PX)
-}
-
-fn top_clear_of_legend_on(lo: f64, hi: f64, rows: usize, plot_px: u32) -> f64 {
-    if rows == 0 || hi <= lo {
-        return hi;
-    }
-    let legend_px = 20.0 * rows as f64 + 12.0 + 8.0;
-    // The data keep at least a third of the plot, however many series the legend lists.
-    let data_share = (1.0 - legend_px / plot_px as f64).max(1.0 / 3.0);
-    lo + (hi - lo) / data_share
-}
-
-/// The legend of a chart in the pipeline's one style (upper left, translucent box).
-pub fn draw_legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>) -> Result<(), String>
-where
-    DB: DrawingBackend + 'a,
-    CT: plotters::coord::CoordTranslate,
-{
-    draw_legend_at(chart, SeriesLabelPosition::UpperLeft)
-}
-
-/// The legend in the pipeline's one style (translucent box) at `corner`.
-fn draw_legend_at<'a, DB, CT>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    corner: SeriesLabelPosition,
-) -> Result<(), String>
-where
-    DB: DrawingBackend + 'a,
-    CT: plotters::coord::CoordTranslate,
-{
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", legend::FONT_PX))
-        .position(corner)
-        .draw()
-        .map_err(|e| e.to_string())
 }
 
 /// An axis tick's label: at most 3 significant digits, plain from 1e-3 to 1e4 and
@@ -185,18 +137,6 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
-    /// The raised top leaves the legend's share of the plot above the data, and nothing
-    /// changes without a legend.
-    #[test]
-    fn the_data_stay_below_the_legend() {
-        let top = super::top_clear_of_legend_on(1.0, 2.0, 4, 500);
-        // 4 rows: 100 px of 500, so the data's range is 80 % of the axis.
-        assert!(((2.0 - 1.0) / (top - 1.0) - 0.8).abs() < 1e-12);
-        assert_eq!(super::top_clear_of_legend_on(1.0, 2.0, 0, 500), 2.0);
-        // A legend taller than the plot still leaves the data a third of it.
-        assert!((super::top_clear_of_legend_on(0.0, 1.0, 40, 500) - 3.0).abs() < 1e-12);
-    }
-
     #[test]
     fn log_ticks_are_1_2_3_5_in_a_narrow_range_and_decades_in_a_wide_one() {
         let t = super::log_ticks(0.18, 2.6);
