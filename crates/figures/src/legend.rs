@@ -139,6 +139,8 @@ where
 #[cfg(test)]
 mod tests {
     use super::least_covered_corner;
+    use plotters::prelude::SeriesLabelPosition as P;
+
     /// The raised top leaves the legend's share of the plot above the data, and nothing
     /// changes without a legend.
     #[test]
@@ -150,8 +152,6 @@ mod tests {
         // A legend taller than the plot still leaves the data a third of it.
         assert!((super::top_clear_of_legend_on(0.0, 1.0, 40, 500) - 3.0).abs() < 1e-12);
     }
-
-    use plotters::prelude::SeriesLabelPosition as P;
 
     fn name(p: P) -> &'static str {
         match p {
