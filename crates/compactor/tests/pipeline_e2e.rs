@@ -4,7 +4,7 @@
 //! run, the summary and the report; adding a binder runs only it; editing one sweep point
 //! reruns that point, the fit and every binder), then `make audit`: it passes, and fails
 //! after a one-byte edit of the sweep CSV. A second pipeline started on the same results
-//! folder while one runs is refused by the lock and changes nothing.
+//! folder while another holds its lock is refused and changes nothing.
 //!
 //! Uses the workspace's release binaries next to this test's `compactor` (built by `cargo
 //! test --release --workspace`, which `make test` runs), `make`, `flock` and `python3`.
@@ -62,6 +62,22 @@ fn make_ok(target: &str, config: &Path, results: &Path) -> String {
     );
     assert!(out.status.success(), "make {target} failed:\n{text}");
     text
+}
+
+/// Whether some process holds a `flock` on `lock`, read from /proc/locks (Linux) by the
+/// file's inode, without taking the lock.
+fn flock_held(lock: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(meta) = std::fs::metadata(lock) else {
+        return false;
+    };
+    let table = std::fs::read_to_string("/proc/locks")
+        .expect("/proc/locks is readable (the lock test reads who holds the lock there)");
+    let inode = format!(":{}", meta.ino());
+    table.lines().any(|l| {
+        let f: Vec<&str> = l.split_whitespace().collect();
+        f.get(1) == Some(&"FLOCK") && f.get(5).is_some_and(|id| id.ends_with(&inode))
+    })
 }
 
 /// Every file under `dir`: (modification time, bytes).
@@ -193,9 +209,11 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
     let after = snapshot(&results);
     assert_eq!(changed(&before, &after), Vec::<String>::new());
 
-    // A second pipeline on the same results folder while one runs is refused (the lock),
-    // and the first finishes unharmed.
+    // The lock. The probes below read /proc/locks and never take the lock themselves: an
+    // earlier probe (`flock -n lock true`) could hold it for a moment just as the pipeline
+    // under test tried to, and so refuse that pipeline (a flaky failure, CI at stop 36).
     let lock = results.join(".pipeline.lock");
+    // (a) A pipeline holds the lock while it runs.
     let mut first = Command::new("make")
         .current_dir(repo())
         .args(make_args("pipeline", &config, &results))
@@ -203,18 +221,41 @@ fn pipeline_runs_end_to_end_reruns_only_what_changed_and_audits() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    let held = (0..500).any(|_| {
-        std::thread::sleep(std::time::Duration::from_millis(10));
-        let probe = Command::new("flock")
-            .arg("-n")
-            .arg(&lock)
-            .arg("true")
-            .status();
-        probe.is_ok_and(|s| !s.success())
-    });
-    assert!(held, "the first pipeline never held {}", lock.display());
+    let mut held = false;
+    let first_status = loop {
+        held |= flock_held(&lock);
+        if let Some(status) = first.try_wait().unwrap() {
+            break status;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    };
+    assert!(first_status.success(), "the no-change pipeline failed");
+    assert!(held, "the pipeline never held {}", lock.display());
+    // (b) A second pipeline started while another holds the lock is refused and writes
+    // nothing. The holder is a `flock` of our own, so it cannot finish before the second
+    // pipeline starts (a no-change pipeline can); it lets go when its `cat` reads EOF.
+    let mut holder = Command::new("flock")
+        .arg(&lock)
+        .arg("cat")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !flock_held(&lock) {
+        assert!(
+            t0.elapsed().as_secs() < 60,
+            "the stand-in never took {}",
+            lock.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     let second = make("pipeline", &config, &results);
-    assert!(first.wait().unwrap().success(), "the first pipeline failed");
+    drop(holder.stdin.take());
+    assert!(
+        holder.wait().unwrap().success(),
+        "the stand-in holder failed"
+    );
     assert!(
         !second.status.success(),
         "a concurrent pipeline was not refused"
