@@ -1,5 +1,5 @@
 //! The commit the binaries were built from, for every output's provenance
-//! (`dem::build_commit`, handed over in `dem::run_cli`): the crate versions (`CODE_VERSION`)
+//! (`stage::build_commit`, handed over in `stage::run_cli`): the crate versions (`CODE_VERSION`)
 //! stay 0.1.0 from commit to commit, so they alone do not say which code made a result. It
 //! is stamped here, into this crate's thin mains only, so that a commit recompiles them and
 //! relinks, and no library.

@@ -93,7 +93,7 @@ pub fn audit(path: &Path) -> Result<AuditReport> {
         let p = base.join(rel);
         match std::fs::read(&p) {
             Ok(bytes) => {
-                let now = dem::output::sha256_bytes(&bytes);
+                let now = stage::sha256_bytes(&bytes);
                 if &now == recorded {
                     r.checked
                         .push(format!("{}: sha256 {now} matches", p.display()));

@@ -53,7 +53,7 @@ pub fn closure_dir(closure_path: &Path) -> PathBuf {
 
 /// SHA-256 of the options as recorded: the "config hash" of a fit.
 pub fn options_sha256(opts: &FitOptions) -> String {
-    dem::output::sha256_bytes(toml::to_string(opts).expect("options serialise").as_bytes())
+    stage::sha256_bytes(toml::to_string(opts).expect("options serialise").as_bytes())
 }
 
 fn convergence(f: &crate::least_squares::FitResult) -> Convergence {
@@ -227,4 +227,29 @@ pub fn residuals_csv(data: &SweepData, o: &Outcome) -> Result<Vec<u8>> {
         path: "residuals.csv".into(),
         message: e.to_string(),
     })
+}
+/// `residuals.provenance.json` beside a closure file: what the fit was made from, written
+/// last so that a fit killed before it leaves no record claiming the outputs current.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct FitProvenance {
+    #[serde(flatten)]
+    pub origin: stage::provenance::Origin,
+    pub closure_file: String,
+    pub closure_content_sha256: String,
+    pub data_sha256: std::collections::BTreeMap<String, String>,
+    pub config_sha256: Option<String>,
+    pub seed: u64,
+    pub options: gsr::closure_file::FitOptions,
+    pub input_sha256: String,
+}
+
+/// The input hash a fit's provenance records, if it has one (files of any schema: the hash
+/// holds the code version and every input).
+pub fn recorded_input_sha256(provenance: &std::path::Path) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Recorded {
+        input_sha256: Option<String>,
+    }
+    let text = std::fs::read_to_string(provenance).ok()?;
+    serde_json::from_str::<Recorded>(&text).ok()?.input_sha256
 }

@@ -182,7 +182,7 @@ impl Problem for Eq10 {
         let n = xs.len() as f64;
         let (mx, my) = (xs.iter().sum::<f64>() / n, ys.iter().sum::<f64>() / n);
         // The shared line fit; none (fewer than 3 points, or one phi) starts at n = 2.5.
-        let slope = dem::stats::line_fit(&xs, &ys).map_or(-2.5, |f| f.slope);
+        let slope = stage::stats::line_fit(&xs, &ys).map_or(-2.5, |f| f.slope);
         let n_exp = if slope < -1e-3 { -slope } else { 2.5 };
         let ln_a = -(my + n_exp * mx);
         vec![ln_a.exp(), n_exp]

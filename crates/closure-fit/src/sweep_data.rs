@@ -131,7 +131,7 @@ fn close(a: f64, b: f64) -> bool {
 /// Read and check one sweep file; append its points (steady, or all if `include_unsteady`).
 fn read_one(path: &Path, index: usize, include_unsteady: bool, out: &mut SweepData) -> Result<()> {
     let bytes = std::fs::read(path).map_err(|e| bad(path, format!("cannot read: {e}")))?;
-    let sha256 = dem::output::sha256_bytes(&bytes);
+    let sha256 = stage::sha256_bytes(&bytes);
     let df = CsvReadOptions::default()
         .with_has_header(true)
         .with_infer_schema_length(None)

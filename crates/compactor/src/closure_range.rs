@@ -16,10 +16,10 @@
 //! engine sizes the time step for the viscosities at its impact speed over h_min, and its
 //! speed guard stops a run whose speeds (hence shear rates) run past what that step covers.
 use anyhow::{bail, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The coating against the closure's validity range, as recorded in the provenance.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ClosureRange {
     pub coating_solid_fraction: f64,
     /// K(phi) of the coating by the inverse of Eq. 9.

@@ -84,7 +84,7 @@ pub struct Levers {
     /// Run outside the bounds (recorded).
     #[serde(default)]
     pub force: bool,
-    /// Shear-rate ceiling of the coating's viscosity (engine: `dem::lubrication`):
+    /// Shear-rate ceiling of the coating's viscosity (engine: `dem::physics::lubrication`):
     /// `"contact_step"` (default since model 5) sets it, on the loose column and again on
     /// the settled specimen, to the highest rate at which the explicit lubrication limit is
     /// not below the contact time step, so the time step is the contacts'; `"none"` evaluates
@@ -435,7 +435,7 @@ impl CoarseConfig {
 }
 
 /// The regime the levers give, and whether it is inside the bounds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Regime {
     pub youngs_modulus_pa: f64,
     pub overlap_fraction_estimate: f64,

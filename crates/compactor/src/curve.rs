@@ -5,7 +5,7 @@ use crate::record::GyrationRow;
 /// (slope per decade of N, its standard error, intercept at N = 1); None below 3 points.
 pub fn slope(gyrations: &[f64], y: &[f64]) -> Option<(f64, f64, f64)> {
     let x: Vec<f64> = gyrations.iter().map(|g| g.log10()).collect();
-    dem::stats::line_fit(&x, y).map(|f| (f.slope, f.slope_stderr, f.intercept))
+    stage::stats::line_fit(&x, y).map(|f| (f.slope, f.slope_stderr, f.intercept))
 }
 
 /// Paired difference of phi_coarse, this binder minus the filling binder, over the

@@ -3,9 +3,9 @@
 //! in this model (issue 39), so the curves cannot be set beside a lab's %Gmm. Redrawn only
 //! when a curve or the code changed (its provenance file holds the hash of those inputs).
 use anyhow::Result;
-use dem::output::{atomic_write, sha256_bytes};
 use figures::PALETTE;
 use plotters::prelude::*;
+use stage::sha256_bytes;
 use std::path::Path;
 
 /// The layout, in the figure's input hash (2: phi_coarse, no measured markers).
@@ -18,7 +18,7 @@ pub type Curve = (String, Vec<(f64, f64)>);
 pub fn write_curves(
     out: &Path,
     curves: &[Curve],
-    curves_sha256: &serde_json::Map<String, serde_json::Value>,
+    curves_sha256: &crate::provenance::Hashes,
 ) -> Result<()> {
     if curves.is_empty() {
         return Ok(());
@@ -75,13 +75,13 @@ pub fn write_curves(
         figures::draw_legend(&mut chart)
     })
     .map_err(|m| anyhow::anyhow!("writing {}: {m}", png.display()))?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "input_sha256": input_sha256,
-        "curves_sha256": curves_sha256,
-        "png_sha256": dem::output::sha256_file(&png)?,
-    });
-    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    let prov = crate::provenance::FigureProvenance {
+        origin: stage::provenance::Origin::now(crate::CODE_VERSION),
+        input_sha256,
+        curves_sha256: Some(curves_sha256.clone()),
+        summary_csv_sha256: None,
+        png_sha256: stage::sha256_file(&png)?,
+    };
+    stage::provenance::write(&prov_path, &prov)?;
     Ok(())
 }

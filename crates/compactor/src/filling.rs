@@ -10,11 +10,11 @@
 //! replaced, as a checkpoint is.
 use crate::config::CoarseConfig;
 use anyhow::{bail, Context, Result};
-use dem::output::sha256_bytes;
-use dem::simulation::Simulation;
-use dem::walls::Shape;
+use dem::engine::simulation::Simulation;
+use dem::geometry::walls::Shape;
 use dem::Vec3;
 use serde::{Deserialize, Serialize};
+use stage::sha256_bytes;
 use std::path::Path;
 
 /// Filling runs at least this long, at most `FILL_MAX_S`.
@@ -69,7 +69,7 @@ pub fn save(path: &Path, key: &str, sim: &Simulation, z_top_m: f64) -> Result<()
     let count = SAVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     tmp.push(format!(".{}-{count}.part", std::process::id()));
     let tmp = std::path::PathBuf::from(tmp);
-    dem::output::atomic_write_via(path, &tmp, &bytes)?;
+    stage::atomic_write_via(path, &tmp, &bytes)?;
     Ok(())
 }
 

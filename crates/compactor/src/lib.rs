@@ -11,6 +11,7 @@ pub mod mould;
 pub mod outputs;
 pub mod plan;
 pub mod probe;
+pub mod provenance;
 pub mod record;
 pub mod report;
 pub mod run;

@@ -100,7 +100,7 @@ pub struct MixSummary {
     pub coarse_mean_diameter_m: f64,
 }
 
-use dem::packing::uniform_moment as moment;
+use dem::setup::packing::uniform_moment as moment;
 
 impl MixDesign {
     pub fn validate(&self) -> Result<()> {

@@ -79,7 +79,7 @@ pub fn planned_runs(
             &closure_abs,
             crate::mould::MouldPhase::Filling,
         )?;
-        let (sim, _) = dem::scene::Scene::from_toml(&scene, &b.name)?.build()?;
+        let (sim, _) = dem::io::scene::Scene::from_toml(&scene, &b.name)?.build()?;
         let compaction_s = (cfg.ramp_gyrations + cfg.gyrations as f64) * period;
         // With the "contact_step" ceiling the run lowers the ceiling on the settled specimen,
         // not the time step, unless the fill's ceiling is already zero (the zero-rate
@@ -109,7 +109,7 @@ pub fn planned_runs(
 /// `--config C [--preset P] [--closure F] --out O`, quoted for bash.
 fn stage_args(config: &Path, o: &PlanOptions) -> String {
     let path = |p: &Path| Some(p.display().to_string());
-    dem::slurm::flags(&[
+    stage::slurm::flags(&[
         ("--config", path(config)),
         ("--preset", o.preset.clone()),
         ("--closure", o.closure.as_deref().and_then(path)),
@@ -165,7 +165,7 @@ pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
                 .fold(0.0, f64::max);
             let args = stage_args(config, o);
             let name = format!("compactor-{}", o.preset.as_deref().unwrap_or("default"));
-            let job = dem::slurm::JobArray {
+            let job = stage::slurm::JobArray {
                 name,
                 workdir: std::env::current_dir()?.display().to_string(),
                 tasks: runs.iter().map(|r| r.binder.clone()).collect(),
@@ -178,10 +178,10 @@ pub fn plan(config: &Path, o: &PlanOptions) -> Result<()> {
                         .into(),
                 ],
                 cpus_per_task: o.cpus,
-                time_limit_s: dem::slurm::time_limit_s(worst, o.cpus),
+                time_limit_s: stage::slurm::time_limit_s(worst, o.cpus),
                 log_dir: o.out.join("slurm").display().to_string(),
             };
-            dem::slurm::emit(&job, o.script.as_deref())?;
+            stage::slurm::emit(&job, o.script.as_deref())?;
         }
     }
     Ok(())

@@ -4,8 +4,8 @@
 //! pair forces the coating's lubrication carries. Every sum runs in a fixed order (by
 //! particle id, or over sorted values), so a resumed or multi-threaded run gives the same
 //! bits: the engine re-sorts its particles at neighbour rebuilds.
-use dem::particles::FREE;
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::geometry::particles::FREE;
 
 /// Sum in ascending order of the values (order-independent result).
 pub fn sorted_sum(mut v: Vec<f64>) -> f64 {
@@ -91,7 +91,7 @@ fn ceiling_effect(
     let law = sim.lubrication?;
     let ceiling = law.max_shear_rate_1_s?;
     let above = rates.iter().filter(|&&(_, _, r)| r > ceiling).count();
-    let without = sim.pair_force_split_under(Some(dem::lubrication::LubricationLaw {
+    let without = sim.pair_force_split_under(Some(dem::physics::lubrication::LubricationLaw {
         max_shear_rate_1_s: None,
         ..law
     }));
@@ -125,7 +125,7 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 /// terms. None without a closure coating or lubricated pairs.
 fn coating_regime(sim: &Simulation, rates: &[(usize, usize, f64)]) -> Option<(f64, f64)> {
     let law = sim.lubrication?;
-    let dem::lubrication::Viscosity::Closure(c) = law.viscosity else {
+    let dem::physics::lubrication::Viscosity::Closure(c) = law.viscosity else {
         return None;
     };
     let p = &sim.particles;
@@ -216,7 +216,7 @@ pub fn inertial_number(shear_rate_1_s: f64, d_mean_m: f64, density: f64, pressur
 #[cfg(test)]
 mod tests {
     use super::*;
-    use dem::particles::{Particles, Sphere};
+    use dem::geometry::particles::{Particles, Sphere};
     use dem::Vec3;
 
     fn column(vel: impl Fn(f64) -> Vec3) -> Simulation {
@@ -235,7 +235,7 @@ mod tests {
                 2650.0,
             );
         }
-        let dom = dem::domain::Domain {
+        let dom = dem::geometry::domain::Domain {
             lo: Vec3::repeat(-0.1),
             hi: Vec3::repeat(0.1),
             periodic: [false; 3],
@@ -243,8 +243,8 @@ mod tests {
         let mut sim = Simulation::new(
             p,
             dom,
-            vec![dem::material::Material::granite()],
-            dem::material::DampingModel::TsujiClamped,
+            vec![dem::physics::material::Material::granite()],
+            dem::physics::material::DampingModel::TsujiClamped,
             vec![],
             vec![],
             Vec3::zeros(),

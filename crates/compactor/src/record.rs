@@ -4,8 +4,8 @@
 //! decide whether an output is current. The orchestration (`outputs`), the runs (`run`),
 //! the summaries and the study read and write through these.
 use anyhow::{bail, Context, Result};
-use dem::output::sha256_bytes;
 use serde::{Deserialize, Serialize};
+use stage::sha256_bytes;
 use std::path::Path;
 
 /// One row of `<binder>.csv`.
@@ -145,25 +145,23 @@ pub(crate) fn unchanged(provenance: &Path, input_sha256: &str, output: &Path) ->
 
 /// Whether the provenance file records `input_sha256` (None: no readable provenance).
 pub(crate) fn records_input(provenance: &Path, input_sha256: &str) -> Option<bool> {
-    Some(recorded(provenance, "input_sha256")? == input_sha256)
+    Some(recorded(provenance)?.input_sha256.as_deref() == Some(input_sha256))
 }
 
-/// Whether `path` holds `bytes` and the provenance file beside it records `value` under
-/// `key` (what the file was made from): then neither needs rewriting.
+/// Whether `path` holds `bytes` and the provenance file beside it records what `made_from`
+/// checks (what the file was made from): then neither needs rewriting.
 pub(crate) fn holds(
     path: &Path,
     bytes: &[u8],
     provenance: &Path,
-    key: &str,
-    value: &serde_json::Value,
+    made_from: impl Fn(&crate::provenance::Recorded) -> bool,
 ) -> bool {
     std::fs::read(path).ok().as_deref() == Some(bytes)
-        && recorded(provenance, key).as_ref() == Some(value)
+        && recorded(provenance).is_some_and(|r| made_from(&r))
 }
 
-/// The value under `key` in a provenance file (None: no readable provenance).
-fn recorded(provenance: &Path, key: &str) -> Option<serde_json::Value> {
+/// The skip keys of a provenance file (None: no readable provenance).
+fn recorded(provenance: &Path) -> Option<crate::provenance::Recorded> {
     let text = std::fs::read_to_string(provenance).ok()?;
-    let old: serde_json::Value = serde_json::from_str(&text).ok()?;
-    Some(old[key].clone())
+    serde_json::from_str(&text).ok()
 }

@@ -6,8 +6,8 @@ use crate::mix::MixSummary;
 use crate::mould::{scene_text, MouldPhase};
 use crate::probe::sorted_sum;
 use anyhow::{bail, Context, Result};
-use dem::bodies::{Load, Orbit, Precession};
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::geometry::bodies::{Load, Orbit, Precession};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -171,7 +171,7 @@ fn save(
             progress: pr.clone(),
             filling_reused,
         };
-        dem::output::atomic_write(path, &postcard::to_stdvec(&c)?)?;
+        stage::atomic_write(path, &postcard::to_stdvec(&c)?)?;
     }
     Ok(())
 }
@@ -195,7 +195,7 @@ pub fn run_binder(
     // The filling's mould differs from this binder's gyration mould in the coating only
     // (the filling binder's, in physical time: the same seed, spheres, walls and h_max).
     let build = |text: &str, name: &str| -> Result<Simulation> {
-        let sc = dem::scene::Scene::from_toml(text, &format!("mould of binder {name}"))?;
+        let sc = dem::io::scene::Scene::from_toml(text, &format!("mould of binder {name}"))?;
         Ok(sc
             .build()
             .with_context(|| format!("building the mould of binder {name}"))?
@@ -261,13 +261,13 @@ pub fn run_binder(
     let snapshot = |sim: &Simulation, g: u32, series: &mut Vec<(f64, String)>| -> Result<()> {
         if let Some(dir) = snapshot_dir {
             let name = format!("gyration_{g:05}.vtu");
-            dem::output::write_vtu(&dir.join(&name), sim)?;
-            dem::output::write_walls_vtu(&dir.join(walls_name(&name)), sim, plate_radius)?;
+            dem::io::output::write_vtu(&dir.join(&name), sim)?;
+            dem::io::output::write_walls_vtu(&dir.join(walls_name(&name)), sim, plate_radius)?;
             series.push((sim.time, name));
-            dem::output::write_pvd(&dir.join("particles.pvd"), series)?;
+            dem::io::output::write_pvd(&dir.join("particles.pvd"), series)?;
             let walls: Vec<(f64, String)> =
                 series.iter().map(|(t, n)| (*t, walls_name(n))).collect();
-            dem::output::write_pvd(&dir.join("walls.pvd"), &walls)?;
+            dem::io::output::write_pvd(&dir.join("walls.pvd"), &walls)?;
         }
         Ok(())
     };
@@ -343,7 +343,7 @@ pub fn run_binder(
             .lubrication_max_shear_rate_1_s
             .follows_contact_step()
         {
-            let ceiling = dem::timestep::shear_rate_ceiling_for_step(&sim, v, sim.dt);
+            let ceiling = dem::engine::timestep::shear_rate_ceiling_for_step(&sim, v, sim.dt);
             if let Some(law) = sim.lubrication.as_mut() {
                 law.max_shear_rate_1_s = ceiling;
             }
@@ -356,7 +356,7 @@ pub fn run_binder(
                 );
             }
         }
-        let settled_limit = dem::timestep::lubrication_step(&sim, v);
+        let settled_limit = dem::engine::timestep::lubrication_step(&sim, v);
         if settled_limit < sim.dt {
             if ctl.verbose {
                 eprintln!(
@@ -468,7 +468,7 @@ fn show_ceiling(c: Option<f64>) -> String {
 
 #[cfg(test)]
 pub(crate) mod tests_support {
-    use dem::simulation::Simulation;
+    use dem::engine::simulation::Simulation;
 
     /// Two spheres: enough of a simulation for the file formats' tests.
     pub(crate) fn two_spheres() -> Simulation {
@@ -476,7 +476,7 @@ pub(crate) mod tests_support {
                     lo_m = [-0.01, -0.01, -0.01]\nhi_m = [0.01, 0.01, 0.01]\n[[material]]\n\
                     name = \"granite\"\n[[particle]]\npos_m = [-0.002, 0.0, 0.0]\nradius_m = 0.001\n\
                     [[particle]]\npos_m = [0.002, 0.0, 0.0]\nradius_m = 0.001\n";
-        dem::scene::Scene::from_toml(text, "t")
+        dem::io::scene::Scene::from_toml(text, "t")
             .unwrap()
             .build()
             .unwrap()

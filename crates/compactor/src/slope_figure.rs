@@ -5,9 +5,9 @@
 //! when there are three binders or more.
 //! Redrawn only when the summary or the code changed (provenance beside it).
 use anyhow::Result;
-use dem::output::{atomic_write, sha256_bytes};
 use figures::PALETTE;
 use plotters::prelude::*;
+use stage::sha256_bytes;
 use std::path::Path;
 
 /// The layout, in the figure's input hash: a committed figure drawn by an older layout is
@@ -130,13 +130,13 @@ pub fn write_slopes(
         figures::draw_legend(&mut chart)
     })
     .map_err(|m| anyhow::anyhow!("writing {}: {m}", png.display()))?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "input_sha256": input_sha256,
-        "summary_csv_sha256": summary_sha256,
-        "png_sha256": dem::output::sha256_file(&png)?,
-    });
-    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    let prov = crate::provenance::FigureProvenance {
+        origin: stage::provenance::Origin::now(crate::CODE_VERSION),
+        input_sha256,
+        curves_sha256: None,
+        summary_csv_sha256: Some(summary_sha256.to_string()),
+        png_sha256: stage::sha256_file(&png)?,
+    };
+    stage::provenance::write(&prov_path, &prov)?;
     Ok(())
 }

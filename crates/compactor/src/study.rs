@@ -18,9 +18,9 @@
 use crate::outputs::run_all;
 use crate::record::{parse_rows, RunOptions};
 use anyhow::{bail, Context, Result};
-use dem::output::{atomic_write, sha256_bytes};
-use dem::stats::t975;
 use serde::{Deserialize, Serialize};
+use stage::stats::t975;
+use stage::{atomic_write, sha256_bytes};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -153,6 +153,12 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
     let queue = Mutex::new(order.into_iter().enumerate());
     let failures = Mutex::new(Vec::<String>::new());
     let start = Instant::now();
+    // A bar over the runs on a terminal; the start and end of each run as lines.
+    let reporter = stage::progress::Reporter::new(false);
+    let finished = Mutex::new((
+        0u64,
+        reporter.bar("study: run", total as u64).without_log_lines(),
+    ));
     let worker = || -> Result<()> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
         loop {
@@ -171,26 +177,30 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
                 ..Default::default()
             };
             let t0 = Instant::now();
-            eprintln!(
+            reporter.note(format!(
                 "study: run {}/{total} started: arm {} seed {seed} ({})",
                 k + 1,
                 arm.name,
                 dir.display()
-            );
+            ));
             match pool.install(|| run_all(config, &opts)) {
-                Ok(_) => eprintln!(
+                Ok(_) => reporter.note(format!(
                     "study: run {}/{total} done: arm {} seed {seed} in {:.0} s (study {:.0} s so far)",
                     k + 1,
                     arm.name,
                     t0.elapsed().as_secs_f64(),
                     start.elapsed().as_secs_f64()
-                ),
+                )),
                 Err(e) => {
                     let msg = format!("arm {} seed {seed}: {e:#}", arm.name);
-                    eprintln!("study: run {}/{total} FAILED: {msg}", k + 1);
+                    reporter.note(format!("study: run {}/{total} FAILED: {msg}", k + 1));
                     failures.lock().expect("failures").push(msg);
                 }
             }
+            let mut done = finished.lock().expect("finished");
+            done.0 += 1;
+            let n = done.0;
+            done.1.set(n, String::new);
         }
     };
     std::thread::scope(|scope| -> Result<()> {
@@ -201,6 +211,7 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
         }
         Ok(())
     })?;
+    finished.into_inner().expect("finished").1.finish();
     let failed = failures.into_inner().expect("failures");
     if !failed.is_empty() {
         bail!(
@@ -331,14 +342,14 @@ pub fn paired(
 pub fn analyse(config: &Path, out: &Path) -> Result<()> {
     let s = load(config)?;
     let mut runs = Vec::new();
-    let mut curve_hashes = serde_json::Map::new();
+    let mut curve_hashes = crate::provenance::Hashes::new();
     for arm in &s.arm {
         for &seed in &s.seeds {
             if let Some(r) = summarise_run(out, &s, arm, seed)? {
                 let path = run_dir(out, &arm.name, seed).join(format!("{}.csv", arm.binder));
                 curve_hashes.insert(
                     format!("{}/seed_{seed}", arm.name),
-                    dem::output::sha256_file(&path)?.into(),
+                    stage::sha256_file(&path)?,
                 );
                 runs.push(r);
             }
@@ -413,25 +424,21 @@ pub fn analyse(config: &Path, out: &Path) -> Result<()> {
     atomic_write(&out.join("contrasts.csv"), &contrasts_csv)?;
     write_curves_figure(out, &s, &curve_hashes)?;
     let text = std::fs::read(config)?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "engine_version": dem::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "model_version": crate::MODEL_VERSION,
-        "config_file": config.display().to_string(),
-        "config_sha256": sha256_bytes(&text),
-        "study": s,
-        "runs_finished": runs.len(),
-        "runs_planned": s.arm.len() * s.seeds.len(),
-        "curves_sha256": curve_hashes,
-        "runs_csv_sha256": sha256_bytes(&runs_csv),
-        "contrasts_csv_sha256": sha256_bytes(&contrasts_csv),
-        "method": "paired differences arm - reference over the seeds (common fillings); stderr = SD / sqrt(n); 95 % interval with Student's t at n - 1 dof; resolved: |mean| > t_975 stderr; smallest_resolvable = t_975 stderr; slope: least squares of phi_coarse on log10 N over every gyration",
-    });
-    atomic_write(
-        &out.join("study.provenance.json"),
-        serde_json::to_string_pretty(&prov)?.as_bytes(),
-    )?;
+    let prov = crate::provenance::StudyProvenance {
+        origin: stage::provenance::Origin::now(crate::CODE_VERSION),
+        engine_version: dem::CODE_VERSION.to_string(),
+        model_version: crate::MODEL_VERSION,
+        config_file: config.display().to_string(),
+        config_sha256: sha256_bytes(&text),
+        runs_finished: runs.len(),
+        runs_planned: s.arm.len() * s.seeds.len(),
+        study: s.clone(),
+        curves_sha256: curve_hashes,
+        runs_csv_sha256: sha256_bytes(&runs_csv),
+        contrasts_csv_sha256: sha256_bytes(&contrasts_csv),
+        method: "paired differences arm - reference over the seeds (common fillings); stderr = SD / sqrt(n); 95 % interval with Student's t at n - 1 dof; resolved: |mean| > t_975 stderr; smallest_resolvable = t_975 stderr; slope: least squares of phi_coarse on log10 N over every gyration".to_string(),
+    };
+    stage::provenance::write(&out.join("study.provenance.json"), &prov)?;
     println!(
         "study {}: {} of {} runs finished; {} contrast rows in {}",
         config.display(),
@@ -463,7 +470,7 @@ type ArmCurve = (String, Vec<(f64, f64, f64)>);
 fn write_curves_figure(
     out: &Path,
     s: &StudySpec,
-    hashes: &serde_json::Map<String, serde_json::Value>,
+    hashes: &crate::provenance::Hashes,
 ) -> Result<()> {
     use figures::PALETTE;
     use plotters::prelude::*;
@@ -506,11 +513,8 @@ fn write_curves_figure(
         hi = hi.max(m + se);
     }
     let pad = 0.05 * (hi - lo).max(0.005);
-    let inputs = sha256_bytes(
-        serde_json::Value::Object(hashes.clone())
-            .to_string()
-            .as_bytes(),
-    );
+    // The JSON of the map (sorted keys, as every input hash here).
+    let inputs = sha256_bytes(serde_json::to_string(hashes)?.as_bytes());
     let footer = format!("{} · curves {}", crate::CODE_VERSION, &inputs[..12]);
     let png = out.join("curves.png");
     let hi = figures::top_clear_of_legend(lo - pad, hi + pad, arms.len());

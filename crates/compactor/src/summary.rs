@@ -4,7 +4,7 @@
 //! only when what they are made from changed.
 use crate::record::{holds, parse_rows, RunOptions};
 use anyhow::{Context, Result};
-use dem::output::{atomic_write, sha256_bytes};
+use stage::{atomic_write, sha256_bytes};
 use std::path::Path;
 
 /// `compactor summary`: `DIR/summary.csv` and the figures from the curves already in `DIR`
@@ -68,7 +68,7 @@ pub(crate) fn write_summary(
         "phi_coarse_rise",
         "final_height_m",
     ])?;
-    let mut hashes = serde_json::Map::new();
+    let mut hashes = crate::provenance::Hashes::new();
     let mut curves: Vec<crate::figure::Curve> = Vec::new();
     let mut finished: Vec<crate::viscosity_trend::BinderCurve> = Vec::new();
     for b in binders {
@@ -76,7 +76,7 @@ pub(crate) fn write_summary(
         let Ok(bytes) = std::fs::read(&path) else {
             continue;
         };
-        hashes.insert(format!("{}.csv", b.name), sha256_bytes(&bytes).into());
+        hashes.insert(format!("{}.csv", b.name), sha256_bytes(&bytes));
         let rows = parse_rows(&bytes, &path)?;
         let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
             continue;
@@ -126,25 +126,19 @@ pub(crate) fn write_summary(
     crate::slope_figure::write_slopes(out, &slopes, line, &summary_sha)?;
     // Unchanged curves: nothing is rewritten. A curve rewritten with new bytes but the same
     // summary (a rerun that changes only `wall_s`) still gets its new hash recorded.
-    let hashes = serde_json::Value::Object(hashes);
     let prov_path = out.join("summary.provenance.json");
-    if holds(
-        &out.join("summary.csv"),
-        &bytes,
-        &prov_path,
-        "curves_sha256",
-        &hashes,
-    ) {
+    if holds(&out.join("summary.csv"), &bytes, &prov_path, |r| {
+        r.curves_sha256.as_ref() == Some(&hashes)
+    }) {
         return Ok(trends);
     }
     atomic_write(&out.join("summary.csv"), &bytes)?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "curves_sha256": hashes,
-        "summary_csv_sha256": summary_sha,
-        "slope": "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)",
-    });
-    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    let prov = crate::provenance::SummaryProvenance {
+        origin: stage::provenance::Origin::now(crate::CODE_VERSION),
+        curves_sha256: hashes,
+        summary_csv_sha256: summary_sha,
+        slope: "least squares of the column against log10 N over every logged gyration; stderr from the residuals (n - 2 dof)".to_string(),
+    };
+    stage::provenance::write(&prov_path, &prov)?;
     Ok(trends)
 }

@@ -17,8 +17,8 @@
 //! (`compactor study`: the same pair over several seeds' fillings).
 use crate::record::GyrationRow;
 use anyhow::Result;
-use dem::output::{atomic_write, sha256_bytes};
-use dem::stats::{line_fit, t975};
+use stage::stats::{line_fit, t975};
+use stage::{atomic_write, sha256_bytes};
 use std::path::Path;
 
 /// The paper's finding the trend is compared with.
@@ -269,20 +269,20 @@ fn write_with_provenance(
     method: &str,
 ) -> Result<()> {
     let prov_path = path.with_extension("provenance.json");
-    let summary = serde_json::Value::from(summary_sha256);
-    if crate::record::holds(path, bytes, &prov_path, "summary_csv_sha256", &summary) {
+    if crate::record::holds(path, bytes, &prov_path, |r| {
+        r.summary_csv_sha256.as_deref() == Some(summary_sha256)
+    }) {
         return Ok(());
     }
     atomic_write(path, bytes)?;
-    let prov = serde_json::json!({
-        "code_version": crate::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "summary_csv_sha256": summary_sha256,
-        "csv_sha256": sha256_bytes(bytes),
-        "paper_finding": PAPER_FINDING,
-        "method": method,
-    });
-    atomic_write(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    let prov = crate::provenance::TrendProvenance {
+        origin: stage::provenance::Origin::now(crate::CODE_VERSION),
+        summary_csv_sha256: summary_sha256.to_string(),
+        csv_sha256: sha256_bytes(bytes),
+        paper_finding: PAPER_FINDING.to_string(),
+        method: method.to_string(),
+    };
+    stage::provenance::write(&prov_path, &prov)?;
     Ok(())
 }
 

@@ -133,6 +133,18 @@ fn small_mould_compacts_under_its_pressure() {
     ] {
         assert!(!prov[k].is_null(), "provenance lacks {k}");
     }
+    // Read back through the type that wrote it (stage::provenance: schema and origin).
+    let typed: compactor::provenance::BinderProvenance =
+        stage::provenance::read(&out.join("b240.provenance.json")).unwrap();
+    assert_eq!(
+        typed.origin.provenance_schema,
+        stage::provenance::PROVENANCE_SCHEMA
+    );
+    assert_eq!(typed.identity.binder.name, "b240");
+    assert_eq!(
+        typed.csv_sha256,
+        stage::sha256_file(&out.join("b240.csv")).unwrap()
+    );
     let ceilings = &prov["lubrication_shear_rate_ceiling_1_s"];
     // The filling's coating is the physical one (50 x the gyrations' viscosity at a given
     // rate): a ceiling, if its loose column needs one, is a rate > 0 (the 50 mm specimen's
@@ -167,6 +179,14 @@ fn small_mould_compacts_under_its_pressure() {
     )
     .unwrap();
     assert!(fig["curves_sha256"]["b240.csv"].is_string());
+    let fig: compactor::provenance::FigureProvenance =
+        stage::provenance::read(&out.join("compaction_curves.provenance.json")).unwrap();
+    assert_eq!(
+        fig.png_sha256,
+        stage::sha256_file(&out.join("compaction_curves.png")).unwrap()
+    );
+    let _: compactor::provenance::SummaryProvenance =
+        stage::provenance::read(&out.join("summary.provenance.json")).unwrap();
     // Nothing changed: skipped, files untouched.
     let stamp = |f: &str| std::fs::metadata(out.join(f)).unwrap().modified().unwrap();
     let files = ["b240.csv", "summary.csv", "compaction_curves.png"];
@@ -188,6 +208,8 @@ fn small_mould_compacts_under_its_pressure() {
     )
     .unwrap();
     assert!(meta["input_sha256"].is_string() && meta["config_sha256"].is_string());
+    let _: compactor::provenance::PartialProvenance =
+        stage::provenance::read(&out2.join("b240").join("partial.provenance.json")).unwrap();
     // `compactor status` sees it in progress at gyration 1 of 3, made with this config.
     let state = |out: &Path| {
         let st = compactor::status::status(&cfg, &opts(out, None)).unwrap();
@@ -242,6 +264,6 @@ fn small_mould_compacts_under_its_pressure() {
     .unwrap();
     assert_eq!(
         prov["curves_sha256"]["b240.csv"],
-        dem::output::sha256_file(&out.join("b240.csv")).unwrap()
+        stage::sha256_file(&out.join("b240.csv")).unwrap()
     );
 }

@@ -90,4 +90,11 @@ impl DemError {
     }
 }
 
+/// A failed file operation of the shared helpers ([`stage::files`]), as the engine reports it.
+impl From<stage::FileError> for DemError {
+    fn from(e: stage::FileError) -> Self {
+        DemError::io(e.path, e.cause)
+    }
+}
+
 pub type Result<T> = std::result::Result<T, DemError>;

@@ -1,42 +1,45 @@
 //! `dem`: the discrete element engine shared by the shear cell and the compactor.
 //!
-//! Shape (DESIGN.md section 4): each physical concept lives in one module.
-//! - [`material`]: granite-like materials and the pair constants of the contact law.
-//! - [`hertz_mindlin`]: the contact law (paper Eqs. 1-2 as corrected in DESIGN.md section 2).
-//! - [`particles`]: struct-of-arrays sphere storage.
-//! - [`lubrication`]: lubrication forces of the coating (Eqs. 3-5) and viscosity sources.
-//! - [`neighbour`]: multi-level cell grid + Verlet half list with per-pair history.
-//! - [`walls`]: planes, discs, cylinders with prescribed or loaded motion.
-//! - [`bodies`]: rigid groups of glued spheres and the motion of driven bodies.
-//! - [`simulation`]: the velocity-Verlet integrator and deterministic force assembly.
-//! - [`timestep`]: Rayleigh and Hertz stability limits.
-//! - [`scene`]: the TOML scene schema and its validation.
-//! - [`output`], [`checkpoint`]: CSV/VTK writers, atomic files, restartable state.
+//! Shape (DESIGN.md section 4): one folder per kind of concept, one file per concept, so
+//! that a new contact law or wall type touches one file and its tests. A contact is taken
+//! in the three steps Yade names (geometry, the pair's constants, the law) and the folders
+//! follow them.
+//! - [`physics`]: the laws. Materials and the pair constants they give
+//!   ([`physics::material`], alpha(e) of Eq. 2), the Hertz-Mindlin contact
+//!   ([`physics::hertz_mindlin`], Eqs. 1-2 as corrected in DESIGN.md section 2), the
+//!   coating's lubrication ([`physics::lubrication`], Eqs. 3-5, and its viscosity sources),
+//!   and a sphere against a wall ([`physics::wall_contact`]).
+//! - [`geometry`]: what the laws act on. Sphere storage ([`geometry::particles`]), the box
+//!   and its periodic images ([`geometry::domain`]), wall shapes ([`geometry::walls`]) and
+//!   the motion of walls and rigid groups ([`geometry::bodies`]).
+//! - [`search`]: who meets whom. The cell grid and Verlet half list with per-pair history
+//!   ([`search::neighbour`]) and the fixed-order blocks that make threaded force assembly
+//!   bit-identical ([`search::block_assembly`]).
+//! - [`engine`]: the step. The state and its velocity-Verlet step ([`engine::simulation`]),
+//!   the batched pair kernel ([`engine::pair_kernel`]), the wall force pass
+//!   ([`engine::wall_pass`]), the stability limits ([`engine::timestep`]) and the overlap
+//!   guard ([`engine::overlap_guard`]).
+//! - [`io`]: files. The TOML scene (schema, checks, build: [`io::scene`]), CSV/VTK outputs
+//!   ([`io::output`]), restartable state ([`io::checkpoint`]) and `dem run`'s driver with
+//!   resume ([`io::runner`]).
+//! - [`setup`]: starting states: random packings in boxes and cylinders ([`setup::packing`]).
+//! - [`diagnostics`]: what a run measures without changing it. The bulk stress tensor
+//!   ([`diagnostics::bulk_stress`]), energies ([`diagnostics::energy`]) and the per-pair
+//!   probes: overlaps, contact counts, force splits, shear rates, the state checksum
+//!   ([`diagnostics::probes`]).
+//!
+//! [`error`] is the one error type. What every stage's binary shares beside the engine (the
+//! CLI runner, atomic files and hashes, Slurm scripts, statistics) is the `stage` crate; the
+//! benchmark scenes are the `dem-bench` crate.
 
-pub mod bench;
-pub mod bench_bed;
-mod block_assembly;
-pub mod bodies;
-pub mod checkpoint;
-pub mod domain;
+pub mod diagnostics;
+pub mod engine;
 pub mod error;
-pub mod hertz_mindlin;
-pub mod lubrication;
-pub mod material;
-pub mod neighbour;
-pub mod output;
-pub mod overlap_guard;
-pub mod packing;
-pub mod pair_kernel;
-pub mod particles;
-pub mod runner;
-pub mod scene;
-pub mod simulation;
-pub mod slurm;
-pub mod stats;
-pub mod stress;
-pub mod timestep;
-pub mod walls;
+pub mod geometry;
+pub mod io;
+pub mod physics;
+pub mod search;
+pub mod setup;
 
 /// All vectors are SI, double precision.
 pub type Vec3 = nalgebra::Vector3<f64>;
@@ -45,58 +48,3 @@ pub use error::DemError;
 
 /// Code version recorded in every output's provenance.
 pub const CODE_VERSION: &str = concat!(env!("CARGO_PKG_NAME"), " ", env!("CARGO_PKG_VERSION"));
-
-/// The commit the running program was built from, recorded beside `CODE_VERSION` in every
-/// output's provenance: 12 hex digits, "-dirty" if tracked files outside `results/`
-/// differed from it, "unknown" outside a git checkout. The binaries stamp it (the `cli`
-/// crate's `build.rs`) and hand it over in [`run_cli`]; a library caller that never did
-/// (a test) records [`UNSTAMPED`]. Stamped only into the binaries so that a commit does not
-/// recompile the libraries. Not part of any input hash: a run resumed, or an output kept as
-/// current, by a later commit of the same model version stays valid; its provenance then
-/// names the commit that wrote it.
-pub fn build_commit() -> &'static str {
-    BUILD_COMMIT.get().copied().unwrap_or(UNSTAMPED)
-}
-
-/// [`build_commit`] of a caller that is not one of the binaries.
-pub const UNSTAMPED: &str = "unknown (library call, not a stamped binary)";
-
-static BUILD_COMMIT: std::sync::OnceLock<&'static str> = std::sync::OnceLock::new();
-
-/// Run a command-line body inside a rayon pool of `threads` workers (default: all cores)
-/// and map its result to an exit code, printing the error chain; `build_commit` is the
-/// binary's stamp ([`build_commit`]). Running inside the pool keeps the step loop on a
-/// worker thread: with one thread, parallel iterators then run inline instead of waking
-/// another thread at every call. Shared by every binary.
-pub fn run_cli<F>(
-    threads: Option<usize>,
-    build_commit: &'static str,
-    body: F,
-) -> std::process::ExitCode
-where
-    F: FnOnce() -> anyhow::Result<()> + Send,
-{
-    let _ = BUILD_COMMIT.set(build_commit);
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = threads {
-        if t == 0 {
-            eprintln!("error: --threads must be >= 1");
-            return std::process::ExitCode::from(2);
-        }
-        builder = builder.num_threads(t);
-    }
-    let pool = match builder.build() {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error: cannot start the thread pool: {e}");
-            return std::process::ExitCode::FAILURE;
-        }
-    };
-    match pool.install(body) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
-}

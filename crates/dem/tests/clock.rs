@@ -1,7 +1,7 @@
 //! The simulation clock: time is step x dt for a constant dt (no summed rounding) and runs on
 //! from the moment dt changes (`Simulation::set_dt`). Before that fix a lowered dt sent the
 //! clock back to step x new dt, and with it every wall's prescribed motion.
-use dem::scene::Scene;
+use dem::io::scene::Scene;
 
 const SCENE: &str = r#"
 schema_version = 1

@@ -2,8 +2,8 @@
 //! to 1e-3 over 100,000 steps at the default dt, and the error is second order in dt.
 mod common;
 use common::*;
-use dem::domain::Domain;
-use dem::packing::{random_packing, SizeDistribution};
+use dem::geometry::domain::Domain;
+use dem::setup::packing::{random_packing, SizeDistribution};
 use dem::Vec3;
 use rand::{Rng, SeedableRng};
 
@@ -44,7 +44,7 @@ fn dense_box(dt_factor: f64, steps: u64) -> f64 {
         })
         .collect();
     let m = granite(1.0, 0.0);
-    let dt = dt_factor * 0.2 * dem::timestep::rayleigh_step(0.5e-3, &m);
+    let dt = dt_factor * 0.2 * dem::engine::timestep::rayleigh_step(0.5e-3, &m);
     let mut sim = build(&spheres, m, domain, vec![], Vec3::zeros(), dt);
     let e0 = sim.energy().mechanical_j();
     let mut worst: f64 = 0.0;
@@ -95,7 +95,7 @@ fn elastic_frictionless_box_conserves_energy_second_order() {
 fn collision_fluctuation(dt_factor: f64) -> f64 {
     let r = 1e-3;
     let m = granite(1.0, 0.0);
-    let dt = dt_factor * 0.2 * dem::timestep::rayleigh_step(0.5e-3, &m);
+    let dt = dt_factor * 0.2 * dem::engine::timestep::rayleigh_step(0.5e-3, &m);
     let a = sphere(Vec3::new(-r - 1e-6, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0), r);
     let b = sphere(Vec3::new(r + 1e-6, 0.0, 0.0), Vec3::new(-0.5, 0.0, 0.0), r);
     let mut sim = build(&[a, b], m, open_domain(0.05), vec![], Vec3::zeros(), dt);

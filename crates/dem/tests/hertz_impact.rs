@@ -49,7 +49,7 @@ fn impact(e: f64, v: f64, r: f64) -> Impact {
     );
     let mut sim = build(&[a, b], m, open_domain(0.05), vec![], Vec3::zeros(), dt);
     let (ia, ib) = (by_id(&sim, 0), by_id(&sim, 1));
-    let overlap = |s: &dem::simulation::Simulation| {
+    let overlap = |s: &dem::engine::simulation::Simulation| {
         2.0 * r - (s.particles.pos[ib] - s.particles.pos[ia]).norm()
     };
     let mut prev = overlap(&sim);
@@ -130,7 +130,7 @@ fn restitution_within_two_percent_of_configured() {
 fn rebound_from_fixed_sphere_has_configured_restitution() {
     for e in [0.3, 0.9] {
         let text = two_sphere_scene(e, 2.0e-5, 1.0, 0.0, true, "");
-        let scene = dem::scene::Scene::from_toml(&text, "inline").unwrap();
+        let scene = dem::io::scene::Scene::from_toml(&text, "inline").unwrap();
         let (mut sim, info) = scene.build().unwrap();
         for _ in 0..info.steps {
             sim.step().unwrap();

@@ -2,9 +2,9 @@
 //! and stability at the top viscosity of Table 2.
 mod common;
 use common::*;
-use dem::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
-use dem::particles::Particles;
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::geometry::particles::Particles;
+use dem::physics::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
 use dem::Vec3;
 use std::f64::consts::PI;
 
@@ -44,7 +44,8 @@ fn squeeze_film_follows_reynolds() {
     // <d> = 0.2 mm: h_min = 0.02 mm, h_max = 0.2 mm. Gravity scaled with eta so both cases
     // run at the same rate (~9.6 1/s); m/c * rate < 2e-3 (inertia negligible).
     for (eta, g) in [(0.24, 9.81), (10.0, 9.81 * 10.0 / 0.24)] {
-        let scene = dem::scene::Scene::from_toml(&scene_text(eta, g, 1.9e-4), "inline").unwrap();
+        let scene =
+            dem::io::scene::Scene::from_toml(&scene_text(eta, g, 1.9e-4), "inline").unwrap();
         let (mut sim, _) = scene.build().unwrap();
         let law = sim.lubrication.unwrap();
         assert!((law.h_min_m - 2e-5).abs() < 1e-18 && (law.h_max_m - 2e-4).abs() < 1e-18);
@@ -94,7 +95,7 @@ fn sphere_sliding_along_wall_matches_formula() {
         p,
         open_domain(0.05),
         vec![m],
-        dem::material::DampingModel::TsujiClamped,
+        dem::physics::material::DampingModel::TsujiClamped,
         vec![floor(0.0)],
         vec![],
         Vec3::zeros(),
@@ -135,7 +136,7 @@ fn impact_restitution(eta: Option<f64>) -> f64 {
         .map(|e| format!("[fluid]\nviscosity_pa_s = {e}\n"))
         .unwrap_or_default();
     let text = two_sphere_scene(0.5, 3.0e-5, 0.5, -0.5, false, &fluid);
-    let scene = dem::scene::Scene::from_toml(&text, "inline").unwrap();
+    let scene = dem::io::scene::Scene::from_toml(&text, "inline").unwrap();
     let (mut sim, info) = scene.build().unwrap();
     for _ in 0..info.steps {
         sim.step().unwrap();
@@ -187,7 +188,7 @@ box_hi_m = [0.008, 0.008, 0.008]
 diameter = { distribution = "uniform", min_m = 1.0e-3, max_m = 1.5e-3 }
 velocity_m_s = [0.0, 0.0, 0.0]
 "#;
-    let scene = dem::scene::Scene::from_toml(text, "inline").unwrap();
+    let scene = dem::io::scene::Scene::from_toml(text, "inline").unwrap();
     let (mut sim, info) = scene.build().unwrap();
     let contact_step = 0.2 * info.limits.rayleigh_s.min(info.limits.hertz_s);
     assert_eq!(
@@ -253,7 +254,7 @@ fn force_split_separates_contact_and_lubrication() {
         p,
         open_domain(0.05),
         vec![m],
-        dem::material::DampingModel::TsujiClamped,
+        dem::physics::material::DampingModel::TsujiClamped,
         vec![],
         vec![],
         Vec3::zeros(),
@@ -329,7 +330,7 @@ vel_m_s = [0.0, 0.0, -{v}]
             z = r + gap,
             reach = wall_reach.map_or(String::new(), |w| format!("wall_h_max_m = {w}")),
         );
-        let (mut sim, _) = dem::scene::Scene::from_toml(&text, "inline")
+        let (mut sim, _) = dem::io::scene::Scene::from_toml(&text, "inline")
             .unwrap()
             .build()
             .unwrap();
@@ -352,7 +353,7 @@ vel_m_s = [0.0, 0.0, -{v}]
         sim.lubrication.unwrap().h_max_m > gap,
         "the pairs reach the gap"
     );
-    let bad = dem::scene::Scene::from_toml(
+    let bad = dem::io::scene::Scene::from_toml(
         "schema_version = 1\n[time]\nduration_s = 1.0\n[domain]\nlo_m = [0.0, 0.0, 0.0]\nhi_m = [1.0, 1.0, 1.0]\n[fluid]\nviscosity_pa_s = 1.0\nh_min_m = 1.0e-4\nwall_h_max_m = 5.0e-5\n[[particle]]\npos_m = [0.5, 0.5, 0.5]\nradius_m = 1.0e-3\n",
         "inline",
     )

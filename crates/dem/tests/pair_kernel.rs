@@ -1,4 +1,4 @@
-//! The batched pair kernel (`dem::pair_kernel`) against the pair-by-pair evaluation of the
+//! The batched pair kernel (`dem::engine::pair_kernel`) against the pair-by-pair evaluation of the
 //! same laws (`Simulation::pair_force_now`), bit for bit: random polydisperse spheres in a
 //! periodic box (several neighbour-grid levels, image shifts), random velocities, spins and
 //! tangential histories (sticking and sliding contacts, rotated histories), one or two
@@ -8,11 +8,11 @@
 //! (histories advancing) bit-identical.
 mod common;
 use common::granite;
-use dem::domain::Domain;
-use dem::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
-use dem::material::DampingModel;
-use dem::particles::{Particles, Sphere, FREE};
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::geometry::domain::Domain;
+use dem::geometry::particles::{Particles, Sphere, FREE};
+use dem::physics::lubrication::{ConstantViscosity, LogCoefficient, LubricationLaw, Viscosity};
+use dem::physics::material::DampingModel;
 use dem::Vec3;
 use rand::{Rng, SeedableRng};
 

@@ -1,6 +1,6 @@
 //! Determinism: a run cut at a checkpoint and resumed, and runs on 1 and 2 threads, give
 //! bit-identical final states and byte-identical output files.
-use dem::runner::{run_scene, RunOptions};
+use dem::io::runner::{run_scene, RunOptions};
 use std::path::{Path, PathBuf};
 
 fn example(name: &str) -> PathBuf {
@@ -22,7 +22,7 @@ fn run(
     out: &Path,
     threads: usize,
     stop_after: Option<u64>,
-) -> dem::runner::RunSummary {
+) -> dem::io::runner::RunSummary {
     in_pool(threads, || {
         run_scene(
             scene,
@@ -112,19 +112,19 @@ fn resumed_run_is_bit_identical_to_uninterrupted() {
 /// 5,000 spheres of the reference sizes (1.0-1.5 mm) placed at random in a 20 mm periodic
 /// box over the floor, at rest: a deterministic stand-in for a settled bed (seeded), made
 /// in a moment.
-fn random_bed() -> dem::bench::PackedBed {
+fn random_bed() -> dem_bench::reference_bed::PackedBed {
     use dem::Vec3;
-    let sizes = dem::packing::SizeDistribution::Uniform {
+    let sizes = dem::setup::packing::SizeDistribution::Uniform {
         min_m: 1.0e-3,
         max_m: 1.5e-3,
     };
     let (l, h) = (0.02, 0.06);
-    let domain = dem::domain::Domain {
+    let domain = dem::geometry::domain::Domain {
         lo: Vec3::zeros(),
         hi: Vec3::new(l, l, 1.5 * h),
         periodic: [true, true, false],
     };
-    let placed = dem::packing::random_packing(
+    let placed = dem::setup::packing::random_packing(
         5000,
         &sizes,
         (Vec3::zeros(), Vec3::new(l, l, h)),
@@ -136,16 +136,16 @@ fn random_bed() -> dem::bench::PackedBed {
     .unwrap();
     let spheres = placed
         .iter()
-        .map(|&(pos, radius)| dem::particles::Sphere {
+        .map(|&(pos, radius)| dem::geometry::particles::Sphere {
             pos,
             radius,
             vel: Vec3::zeros(),
             omega: Vec3::zeros(),
             material: 0,
-            group: dem::particles::FREE,
+            group: dem::geometry::particles::FREE,
         })
         .collect();
-    dem::bench::PackedBed {
+    dem_bench::reference_bed::PackedBed {
         spheres,
         lo: Vec3::zeros(),
         hi: Vec3::new(l, l, h),
@@ -160,11 +160,11 @@ fn stirred_bed_is_bit_identical_on_one_and_two_threads() {
     let bed = random_bed();
     let checksum = |threads: usize, lub: Option<f64>| {
         in_pool(threads, || {
-            let mut sim = dem::bench::bench_simulation(
+            let mut sim = dem_bench::reference_bed::bench_simulation(
                 &bed,
                 1,
                 1,
-                dem::material::DampingModel::TsujiClamped,
+                dem::physics::material::DampingModel::TsujiClamped,
                 lub,
                 0.1,
             );

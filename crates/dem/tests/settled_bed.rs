@@ -3,20 +3,20 @@
 //! E is reduced to 1e8 Pa (the balance does not depend on stiffness) so settling is quick.
 mod common;
 use common::*;
-use dem::bodies::{Body, Load};
-use dem::domain::Domain;
-use dem::packing::{random_packing, SizeDistribution};
-use dem::walls::{Shape, Wall};
+use dem::geometry::bodies::{Body, Load};
+use dem::geometry::domain::Domain;
+use dem::geometry::walls::{Shape, Wall};
+use dem::setup::packing::{random_packing, SizeDistribution};
 use dem::Vec3;
 
-fn soft() -> dem::material::Material {
-    dem::material::Material {
+fn soft() -> dem::physics::material::Material {
+    dem::physics::material::Material {
         youngs_modulus_pa: 1e8,
         ..granite(0.3, 0.1)
     }
 }
 
-fn bed(walls: Vec<Wall>) -> dem::simulation::Simulation {
+fn bed(walls: Vec<Wall>) -> dem::engine::simulation::Simulation {
     let domain = Domain {
         lo: Vec3::zeros(),
         hi: Vec3::new(0.015, 0.015, 0.05),
@@ -41,13 +41,13 @@ fn bed(walls: Vec<Wall>) -> dem::simulation::Simulation {
         .map(|&(x, r)| sphere(x, Vec3::zeros(), r))
         .collect();
     let m = soft();
-    let dt = 0.2 * dem::timestep::rayleigh_step(0.9e-3, &m);
+    let dt = 0.2 * dem::engine::timestep::rayleigh_step(0.9e-3, &m);
     let mut all = vec![floor(0.0)];
     all.extend(walls);
     build(&spheres, m, domain, all, Vec3::new(0.0, 0.0, -9.81), dt)
 }
 
-fn settle(sim: &mut dem::simulation::Simulation, max_time: f64) {
+fn settle(sim: &mut dem::engine::simulation::Simulation, max_time: f64) {
     let weight: f64 = sim.particles.mass.iter().sum::<f64>() * 9.81;
     let scale = weight * 2e-3; // m g d of the whole bed
     while sim.time < max_time {

@@ -1,4 +1,4 @@
-//! The lubrication's shear-rate ceiling (`[fluid] max_shear_rate_1_s`, `dem::lubrication`).
+//! The lubrication's shear-rate ceiling (`[fluid] max_shear_rate_1_s`, `dem::physics::lubrication`).
 //!
 //! A coarse packing coated by the paper's Table 2 closure (Eqs. 12-13), whose viscosity grows
 //! with the pair shear rate: evaluated at the impact speed, the explicit lubrication limit
@@ -6,7 +6,7 @@
 //! and sets the ceiling to the highest rate at which the limit still covers it; the run is
 //! then stable (the lubrication only dissipates: the mechanical energy of a stirred,
 //! gravity-free packing never grows) and the forces of pairs below the ceiling are unchanged.
-use dem::timestep::lubrication_step;
+use dem::engine::timestep::lubrication_step;
 use dem::Vec3;
 
 fn scene(ceiling: &str) -> String {
@@ -49,8 +49,11 @@ velocity_m_s = [0.0, 0.0, 0.0]
 
 fn build(
     ceiling: &str,
-) -> dem::error::Result<(dem::simulation::Simulation, dem::scene::BuiltInfo)> {
-    dem::scene::Scene::from_toml(&scene(ceiling), "inline")?.build()
+) -> dem::error::Result<(
+    dem::engine::simulation::Simulation,
+    dem::io::scene::BuiltInfo,
+)> {
+    dem::io::scene::Scene::from_toml(&scene(ceiling), "inline")?.build()
 }
 
 #[test]

@@ -13,7 +13,7 @@ fn sliding_decelerates_at_mu_g_and_rolls_at_five_sevenths() {
     let kn = 4.0 / 3.0 * m.youngs_modulus_pa / (2.0 * (1.0 - 0.04)) * r.sqrt();
     let delta = (mass * g / kn).powf(2.0 / 3.0);
     let s = sphere(Vec3::new(0.0, 0.0, r - delta), Vec3::new(v0, 0.0, 0.0), r);
-    let dt = 0.2 * dem::timestep::rayleigh_step(r, &m);
+    let dt = 0.2 * dem::engine::timestep::rayleigh_step(r, &m);
     let mut sim = build(
         &[s],
         m,

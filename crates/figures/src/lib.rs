@@ -52,7 +52,7 @@ pub fn write_png(
     draw: impl FnOnce(&Area) -> Result<(), String>,
 ) -> Result<(), String> {
     register_font();
-    let tmp = dem::output::part_path(path).with_extension("part.png");
+    let tmp = stage::part_path(path).with_extension("part.png");
     draw_into(&tmp, footer, draw)
         .and_then(|()| {
             std::fs::rename(&tmp, path).map_err(|e| format!("renaming {}: {e}", tmp.display()))

@@ -1,6 +1,6 @@
 //! Measurements in the sheared cell: wall stresses, bulk solid fraction, velocity profile.
-use dem::particles::FREE;
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::geometry::particles::FREE;
 use std::f64::consts::PI;
 
 /// Volume of a sphere (centre zc, radius r) between the planes z = a and z = b.
@@ -130,7 +130,7 @@ pub fn sample(sim: &Simulation, area: f64, margin: f64, bin: f64, strain: f64) -
     let (z_lo, z_hi) = wall_surfaces(sim);
     let (a, b) = (z_lo + margin, z_hi - margin);
     let (rate, zm, vm) = velocity_fit(sim, a, b, bin);
-    let bulk = dem::stress::slab_stress(sim, a, b, area, &|z| {
+    let bulk = dem::diagnostics::bulk_stress::slab_stress(sim, a, b, area, &|z| {
         dem::Vec3::new(vm + rate * (z - zm), 0.0, 0.0)
     });
     Sample {
@@ -233,7 +233,7 @@ pub fn block_stats(values: &[f64], blocks: usize) -> (f64, f64, Vec<f64>) {
 }
 
 /// The two-sided 95 % Student t quantile (shared with the compactor's trend test).
-pub use dem::stats::t975;
+pub use stage::stats::t975;
 
 /// No drift between windows: the least-squares slope of the block means is not
 /// significantly different from zero (two-sided t-test at 95 %, the slope's error from the
@@ -253,14 +253,14 @@ pub fn is_steady(block_means: &[f64]) -> bool {
     }
 }
 
-/// Least-squares slope of the block means per block (the shared [`dem::stats::line_fit`] on
+/// Least-squares slope of the block means per block (the shared [`stage::stats::line_fit`] on
 /// the block index), its standard error, and their mean. Callers pass at least two blocks;
 /// two give the difference and no error.
 fn block_slope(block_means: &[f64]) -> (f64, f64, f64) {
     let b = block_means.len();
     let ym = block_means.iter().sum::<f64>() / b as f64;
     let x: Vec<f64> = (0..b).map(|k| k as f64).collect();
-    match dem::stats::line_fit(&x, block_means) {
+    match stage::stats::line_fit(&x, block_means) {
         Some(f) => (f.slope, f.slope_stderr, ym),
         None => (block_means[1] - block_means[0], 0.0, ym),
     }

@@ -108,7 +108,7 @@ enum Phase {
 struct Driver {
     phase: Phase,
     settled: bool,
-    fluid: Option<dem::lubrication::LubricationLaw>,
+    fluid: Option<dem::physics::lubrication::LubricationLaw>,
     v_wall: f64,
     strain: f64,
     /// End of the transient window (grows with the adaptive transient).
@@ -132,7 +132,7 @@ struct Driver {
 #[derive(Serialize, Deserialize)]
 struct PointCheckpoint {
     input_sha256: String,
-    sim: dem::simulation::Simulation,
+    sim: dem::engine::simulation::Simulation,
     driver: Driver,
 }
 
@@ -199,7 +199,7 @@ fn window_stats(samples: &[Sample], blocks: usize) -> WindowStats {
 /// it (slip_control::adaptive_judgement). Returns why the transient is held, if it is.
 fn steer_adaptively(
     dr: &mut Driver,
-    sim: &mut dem::simulation::Simulation,
+    sim: &mut dem::engine::simulation::Simulation,
     target: f64,
     nominal: f64,
     report: &mut dyn FnMut(PointEvent),
@@ -284,7 +284,7 @@ pub fn run_point(
     let (mut sim, mut dr) = match resumed {
         Some(c) => (c.sim, c.driver),
         None => {
-            let sc = dem::scene::Scene::from_toml(&scene, &format!("point {}", p.point_id))?;
+            let sc = dem::io::scene::Scene::from_toml(&scene, &format!("point {}", p.point_id))?;
             let (mut sim, _info) = sc
                 .build()
                 .with_context(|| format!("building the cell of point {}", p.point_id))?;
@@ -365,7 +365,7 @@ pub fn run_point(
                     // then need not diffuse in from the moving wall (measured: a 20 d cell
                     // is still localized near the top after a strain of 1.5 without this).
                     for k in 0..sim.particles.len() {
-                        if sim.particles.group[k] == dem::particles::FREE {
+                        if sim.particles.group[k] == dem::geometry::particles::FREE {
                             let z = sim.particles.pos[k].z;
                             sim.particles.vel[k].x +=
                                 dr.v_wall * ((z - z_lo) / (z_hi - z_lo)).clamp(0.0, 1.0);
@@ -530,7 +530,7 @@ pub fn run_point(
                     sim: sim.clone(),
                     driver: dr.clone(),
                 };
-                dem::output::atomic_write(path, &postcard::to_stdvec(&c)?)?;
+                stage::atomic_write(path, &postcard::to_stdvec(&c)?)?;
                 last_ckpt = Instant::now();
                 last_ckpt_step = steps_this_run;
             }

@@ -11,7 +11,8 @@ use crate::config::{load, FineConfig, ResolvedPoint};
 use crate::run::{run_point, PointControl, PointEvent, PointOutcome, PointRun, SweepRow};
 use crate::slip_control::{steers_adaptively, ADAPTIVE_CONTROL_VERSION};
 use anyhow::{bail, Context, Result};
-use dem::output::{atomic_write, sha256_bytes};
+use serde::{Deserialize, Serialize};
+use stage::{atomic_write, sha256_bytes};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -193,72 +194,28 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         todo.clear();
     }
     // Progress: bars on a terminal (sweep and point, with ETA), a line every 10 s in logs.
-    use std::io::IsTerminal;
-    let bars = !opts.quiet && std::io::stderr().is_terminal();
-    let multi = indicatif::MultiProgress::new();
-    let style = |t: &str| indicatif::ProgressStyle::with_template(t).expect("progress template");
-    let sweep_bar = multi.add(indicatif::ProgressBar::new(todo.len() as u64));
-    sweep_bar.set_style(style(
-        "sweep {bar:30} {pos}/{len} points, elapsed {elapsed}, eta {eta}",
-    ));
-    if !bars {
-        sweep_bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let reporter = stage::progress::Reporter::new(opts.quiet);
+    let mut sweep_bar = reporter.bar("shear-cell: sweep, points", todo.len() as u64);
     for (k, p) in todo.iter().enumerate() {
         let hash = input_hash(&cfg, p);
-        let quiet = opts.quiet;
         let id = p.point_id.clone();
-        let n_todo = todo.len();
-        let point_bar = multi.add(indicatif::ProgressBar::new(1000));
-        point_bar.set_style(style(
-            "point {msg} {bar:30} {percent}% of strain, eta {eta}",
-        ));
-        point_bar.set_message(id.clone());
-        if !bars {
-            point_bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-        }
-        let mut last = Instant::now();
-        // Fraction done when this run started reporting: a resumed point's ETA counts only
-        // the strain run since.
-        // The clock for the rate starts at that first event (run_point sends one as shearing
-        // starts), so neither compression nor loading a checkpoint counts.
-        let mut f0: Option<(f64, Instant)> = None;
-        let mut progress = |e: PointEvent| {
-            let f = match e {
-                PointEvent::Progress(f) => {
-                    f0.get_or_insert((f, Instant::now()));
-                    f
-                }
-                PointEvent::Note(n) if !quiet => {
-                    let line = format!("shear-cell: point {id}: {n}");
-                    if bars {
-                        let _ = multi.println(line);
-                    } else {
-                        eprintln!("{line}");
-                    }
-                    return;
-                }
-                PointEvent::Note(_) => return,
-            };
-            point_bar.set_position((1000.0 * f) as u64);
-            if !quiet && !bars && last.elapsed().as_secs_f64() > 10.0 {
-                last = Instant::now();
-                // The planned strain grows when the transient is extended, so the fraction
-                // can stand still or fall: no ETA until it has moved past where it started.
-                let eta = match f0 {
-                    Some((f_start, t_start)) if f > f_start => format!(
-                        "{:.0} s",
-                        t_start.elapsed().as_secs_f64() * (1.0 - f) / (f - f_start)
-                    ),
-                    _ => "pending".to_string(),
-                };
-                eprintln!(
-                    "shear-cell: point {id} ({}/{n_todo}) {:.0}% of its strain, point ETA {eta}, sweep elapsed {:.0} s",
-                    k + 1,
-                    100.0 * f,
-                    sweep_start.elapsed().as_secs_f64()
-                );
-            }
+        // The strain in thousandths of the planned one; the plan grows when the transient
+        // is extended, so the count can stand still or fall. The bar's rate starts at the
+        // first event (run_point sends one as shearing starts), so neither compression nor
+        // loading a checkpoint counts.
+        let mut point_bar = reporter.bar(
+            format!(
+                "shear-cell: point {id} ({}/{}), strain in 1/1000",
+                k + 1,
+                todo.len()
+            ),
+            1000,
+        );
+        let mut progress = |e: PointEvent| match e {
+            PointEvent::Progress(f) => point_bar.set((1000.0 * f) as u64, || {
+                format!("sweep elapsed {:.0} s", sweep_start.elapsed().as_secs_f64())
+            }),
+            PointEvent::Note(n) => reporter.note(format!("shear-cell: point {id}: {n}")),
         };
         let dir = out.join("points").join(&p.point_id);
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -274,29 +231,23 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         };
         write_point(&dir, &outcome)?;
         let _ = std::fs::remove_file(dir.join("checkpoint.bin"));
-        point_bar.finish_and_clear();
-        sweep_bar.inc(1);
-        if !opts.quiet {
-            let r = &outcome.row;
-            let line = format!(
-                "shear-cell: point {} done in {:.1} s: I {:.3e}, J {:.3e}, mu_eff {:.4} +- {:.4}, phi {:.4} +- {:.4}{}",
-                r.point_id,
-                r.wall_s,
-                r.inertial_number,
-                r.viscous_number,
-                r.mu_eff,
-                r.mu_eff_stderr,
-                r.phi,
-                r.phi_stderr,
-                if r.steady { "" } else { "  (NOT steady)" }
-            );
-            if bars {
-                let _ = multi.println(line);
-            } else {
-                eprintln!("{line}");
-            }
-        }
+        point_bar.finish();
+        sweep_bar.set(k as u64 + 1, String::new);
+        let r = &outcome.row;
+        reporter.note(format!(
+            "shear-cell: point {} done in {:.1} s: I {:.3e}, J {:.3e}, mu_eff {:.4} +- {:.4}, phi {:.4} +- {:.4}{}",
+            r.point_id,
+            r.wall_s,
+            r.inertial_number,
+            r.viscous_number,
+            r.mu_eff,
+            r.mu_eff_stderr,
+            r.phi,
+            r.phi_stderr,
+            if r.steady { "" } else { "  (NOT steady)" }
+        ));
     }
+    sweep_bar.finish();
     // A single point (a cluster task) writes only its own folder: tasks running at once
     // must not race on sweep.csv; the run without --point assembles it.
     if opts.point.is_some() {
@@ -328,35 +279,64 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         return Ok(rows);
     }
     atomic_write(&out.join("sweep.csv"), &bytes)?;
-    let prov = serde_json::json!({
-        "code_version": CODE_VERSION,
-        "engine_version": dem::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "model_version": MODEL_VERSION,
-        "adaptive_control_version": cfg.rate_control_adaptive.then_some(ADAPTIVE_CONTROL_VERSION),
-        "config_file": config_path.display().to_string(),
-        "config_sha256": sha256_bytes(text.as_bytes()),
-        "preset": opts.preset,
-        "seed": cfg.seed,
-        "levers": {
-            "reduce_stiffness": cfg.reduce_stiffness,
-            "stiffness_floor": cfg.stiffness_floor,
-            "max_overlap_fraction": cfg.max_overlap_fraction,
-            "particle_count": cfg.particle_count,
-            "transient_strain": cfg.transient_strain,
-            "measure_strain": cfg.measure_strain,
-            "max_transient_strain": cfg.max_transient_strain,
-            "note": "per-point youngs_modulus_pa and stiffness_number are in sweep.csv",
+    let prov = SweepProvenance {
+        origin: stage::provenance::Origin::now(CODE_VERSION),
+        engine_version: dem::CODE_VERSION.to_string(),
+        model_version: MODEL_VERSION,
+        adaptive_control_version: cfg
+            .rate_control_adaptive
+            .then_some(ADAPTIVE_CONTROL_VERSION),
+        config_file: config_path.display().to_string(),
+        config_sha256: sha256_bytes(text.as_bytes()),
+        preset: opts.preset.clone(),
+        seed: cfg.seed,
+        levers: SweepLevers {
+            reduce_stiffness: cfg.reduce_stiffness,
+            stiffness_floor: cfg.stiffness_floor,
+            max_overlap_fraction: cfg.max_overlap_fraction,
+            particle_count: cfg.particle_count,
+            transient_strain: cfg.transient_strain,
+            measure_strain: cfg.measure_strain,
+            max_transient_strain: cfg.max_transient_strain,
+            note: "per-point youngs_modulus_pa and stiffness_number are in sweep.csv".to_string(),
         },
-        "points_in_config": all.len(),
-        "points_finished": rows.len(),
-        "sweep_csv_sha256": sha256_bytes(&bytes),
-    });
-    atomic_write(
-        &out.join("provenance.json"),
-        serde_json::to_string_pretty(&prov)?.as_bytes(),
-    )?;
+        points_in_config: all.len(),
+        points_finished: rows.len(),
+        sweep_csv_sha256: sha256_bytes(&bytes),
+    };
+    stage::provenance::write(&out.join("provenance.json"), &prov)?;
     Ok(rows)
+}
+
+/// The sweep's levers as recorded (per-point moduli are in sweep.csv).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepLevers {
+    pub reduce_stiffness: bool,
+    pub stiffness_floor: f64,
+    pub max_overlap_fraction: f64,
+    pub particle_count: usize,
+    pub transient_strain: f64,
+    pub measure_strain: f64,
+    pub max_transient_strain: f64,
+    pub note: String,
+}
+
+/// `OUT/provenance.json` of a sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepProvenance {
+    #[serde(flatten)]
+    pub origin: stage::provenance::Origin,
+    pub engine_version: String,
+    pub model_version: u32,
+    pub adaptive_control_version: Option<u32>,
+    pub config_file: String,
+    pub config_sha256: String,
+    pub preset: Option<String>,
+    pub seed: u64,
+    pub levers: SweepLevers,
+    pub points_in_config: usize,
+    pub points_finished: usize,
+    pub sweep_csv_sha256: String,
 }
 
 #[cfg(test)]

@@ -5,8 +5,8 @@
 //! runs to its end with finite state, speeds bounded by the driving ones and no energy made
 //! by the integrator. A run guard stopping the cell with its diagnostic is loud but not
 //! either of those (`stop`); a run that ends out of bounds unnoticed fails it (`FAIL`).
-use dem::scene::Scene;
-use dem::simulation::Simulation;
+use dem::engine::simulation::Simulation;
+use dem::io::scene::Scene;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -132,7 +132,7 @@ impl Default for Axes {
             dt_factors: DT_FACTORS.to_vec(),
             moduli: MODULI.to_vec(),
             size_ratios: SIZE_RATIOS.to_vec(),
-            max_overlap_fraction: dem::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
+            max_overlap_fraction: dem::engine::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
         }
     }
 }
@@ -281,7 +281,7 @@ pub fn run_cell(cell: Cell) -> CellResult {
         let mut rng = ChaCha8Rng::seed_from_u64(SEED);
         let p = &mut sim.particles;
         for i in 0..p.len() {
-            if p.group[i] == dem::particles::FREE {
+            if p.group[i] == dem::geometry::particles::FREE {
                 let d = dem::Vec3::new(
                     rng.random::<f64>() - 0.5,
                     rng.random::<f64>() - 0.5,
@@ -457,4 +457,22 @@ pub fn markdown(results: &[CellResult]) -> String {
         s += &format!("\nStopped or failed cells:\n{}\n", failures.join("\n"));
     }
     s
+}
+/// The stress suite's crate and version, as its provenance names it.
+pub const CODE_VERSION: &str = concat!("stress ", env!("CARGO_PKG_VERSION"));
+
+/// `provenance.json` of a stability matrix (written with the CSV and the table at once).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct MatrixProvenance {
+    #[serde(flatten)]
+    pub origin: stage::provenance::Origin,
+    pub dem_version: String,
+    pub command: String,
+    pub axes: String,
+    pub cells: usize,
+    pub bounded: usize,
+    pub refused: usize,
+    pub stopped: usize,
+    pub failed: usize,
+    pub matrix_csv_sha256: String,
 }

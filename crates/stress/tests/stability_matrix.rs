@@ -10,7 +10,7 @@ fn cell(case: Case, viscosity_pa_s: f64, dt_factor: f64, youngs_modulus_pa: f64)
         dt_factor,
         youngs_modulus_pa,
         size_ratio: 6.0,
-        max_overlap_fraction: dem::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
+        max_overlap_fraction: dem::engine::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
     }
 }
 

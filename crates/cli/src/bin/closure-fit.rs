@@ -89,7 +89,7 @@ enum Cmd {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    dem::output::atomic_write(path, bytes).with_context(|| format!("writing {}", path.display()))
+    stage::atomic_write(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 fn run_fit(args: FitArgs) -> anyhow::Result<()> {
@@ -145,7 +145,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
     let input_sha256 = {
         let files: Vec<(String, String)> = paths
             .iter()
-            .map(|p| Ok((p.display().to_string(), dem::output::sha256_file(p)?)))
+            .map(|p| Ok((p.display().to_string(), stage::sha256_file(p)?)))
             .collect::<anyhow::Result<_>>()?;
         let inputs = serde_json::json!({
             "code": CODE_VERSION,
@@ -155,12 +155,10 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
             "plots": plots_dir.as_ref().map(|p| p.display().to_string()),
             "plots_layout": plots_dir.as_ref().map(|_| plots::LAYOUT),
         });
-        dem::output::sha256_bytes(inputs.to_string().as_bytes())
+        stage::sha256_bytes(inputs.to_string().as_bytes())
     };
-    let recorded = std::fs::read_to_string(&prov_path)
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .is_some_and(|v| v["input_sha256"] == input_sha256.as_str());
+    let recorded = closure_fit::closure_out::recorded_input_sha256(&prov_path).as_deref()
+        == Some(input_sha256.as_str());
     let plots_there = plots_dir
         .as_ref()
         .is_none_or(|pd| plots::FILES.iter().all(|f| pd.join(f).exists()));
@@ -196,18 +194,17 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
     write_atomic(&res_path, &residuals)?;
     write_atomic(&out, closure.to_toml().as_bytes())?;
     // Last, so that a run killed before it leaves no record claiming the outputs current.
-    let prov = serde_json::json!({
-        "code_version": CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "closure_file": out.display().to_string(),
-        "closure_content_sha256": closure.content_sha256,
-        "data_sha256": closure.provenance.data_sha256,
-        "config_sha256": closure.provenance.config_sha256,
-        "seed": opts.seed,
-        "options": opts,
-        "input_sha256": input_sha256,
-    });
-    write_atomic(&prov_path, serde_json::to_string_pretty(&prov)?.as_bytes())?;
+    let prov = closure_fit::closure_out::FitProvenance {
+        origin: stage::provenance::Origin::now(CODE_VERSION),
+        closure_file: out.display().to_string(),
+        closure_content_sha256: closure.content_sha256.clone(),
+        data_sha256: closure.provenance.data_sha256.clone(),
+        config_sha256: closure.provenance.config_sha256.clone(),
+        seed: opts.seed,
+        options: opts,
+        input_sha256,
+    };
+    stage::provenance::write(&prov_path, &prov)?;
     print!("{}", report::show(&closure));
     println!("\nwrote {} and {}", out.display(), res_path.display());
     Ok(())
@@ -215,7 +212,7 @@ fn run_fit(args: FitArgs) -> anyhow::Result<()> {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    dem::run_cli(Some(1), env!("BUILD_COMMIT"), move || match cli.cmd {
+    stage::run_cli(Some(1), env!("BUILD_COMMIT"), move || match cli.cmd {
         Cmd::Fit(args) => run_fit(args),
         Cmd::Audit { closure } => {
             let r = audit::audit(&closure)?;

@@ -111,7 +111,7 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    dem::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
+    stage::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
 }
 
 fn run(cmd: Cmd) -> Result<()> {

@@ -1,6 +1,6 @@
 //! `dem`: run scene files and the reference benchmark. Thin over the `dem` library.
 use clap::{Parser, Subcommand};
-use dem::material::DampingModel;
+use dem::physics::material::DampingModel;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -95,7 +95,7 @@ enum Cmd {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    dem::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
+    stage::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
 }
 
 /// `e`, naming the scene file when the error is about its content.
@@ -115,10 +115,10 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             force,
             stop_after_steps,
         } => {
-            let s = dem::runner::run_scene(
+            let s = dem::io::runner::run_scene(
                 &scene,
                 &out,
-                &dem::runner::RunOptions {
+                &dem::io::runner::RunOptions {
                     force,
                     stop_after_steps,
                 },
@@ -133,7 +133,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             println!("{}", serde_json::to_string(&s)?);
         }
         Cmd::Check { scene } => {
-            let (sc, _) = dem::scene::Scene::load(&scene).map_err(|e| in_scene(&scene, e))?;
+            let (sc, _) = dem::io::scene::Scene::load(&scene).map_err(|e| in_scene(&scene, e))?;
             let (sim, info) = sc.build().map_err(|e| in_scene(&scene, e))?;
             println!(
                 "{}",
@@ -159,7 +159,8 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             if !(0.0..=10.0).contains(&friction) {
                 anyhow::bail!("--friction must be in [0, 10], got {friction}");
             }
-            let path = from.unwrap_or_else(|| PathBuf::from(dem::bench::REFERENCE_BED));
+            let path =
+                from.unwrap_or_else(|| PathBuf::from(dem_bench::reference_bed::REFERENCE_BED));
             if !path.exists() {
                 anyhow::bail!(
                     "no bed at {}: make the reference beds with `make bench-beds`, or give \
@@ -175,9 +176,15 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     anyhow::bail!("--damping must be liggghts or tsuji_clamped, got `{other}`")
                 }
             };
-            let bed = dem::bench::read_packed(&path)?;
-            let mut sim =
-                dem::bench::bench_simulation(&bed, nx, ny, damping, lubrication_pa_s, friction);
+            let bed = dem_bench::reference_bed::read_packed(&path)?;
+            let mut sim = dem_bench::reference_bed::bench_simulation(
+                &bed,
+                nx,
+                ny,
+                damping,
+                lubrication_pa_s,
+                friction,
+            );
             for _ in 0..warmup {
                 sim.step()?;
             }
@@ -230,7 +237,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     "fastest_particle": {"z_m": sim.particles.pos[fast].z, "radius_m": sim.particles.radius[fast]},
                     "young_scale": bed.young_scale,
                     "rebuild_s": if rebuilds > 0 { Some(rebuild_s) } else { None },
-                    "peak_rss_bytes": dem::bench::peak_rss_bytes(),
+                    "peak_rss_bytes": dem_bench::reference_bed::peak_rss_bytes(),
                     "state_checksum": checksum,
                     "bed_file": path.display().to_string(),
                     "lubrication_pa_s": lubrication_pa_s,
@@ -249,9 +256,9 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             out,
             lammps_data,
         } => {
-            let sizes: dem::packing::SizeDistribution = serde_json::from_str(&sizes_json)
+            let sizes: dem::setup::packing::SizeDistribution = serde_json::from_str(&sizes_json)
                 .map_err(|e| anyhow::anyhow!("--sizes-json: {e}"))?;
-            let spec = dem::bench_bed::BedSpec {
+            let spec = dem_bench::settled_bed::BedSpec {
                 sizes,
                 count,
                 side_m,
@@ -261,7 +268,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 max_steps,
             };
             let t0 = Instant::now();
-            let (bed, report) = dem::bench_bed::settle_bed(&spec, |step, mean, max| {
+            let (bed, report) = dem_bench::settled_bed::settle_bed(&spec, |step, mean, max| {
                 if step % 5_000 == 0 {
                     eprintln!(
                         "dem make-bed: step {step}, mean speed {mean:.2e} m/s, fastest {max:.2e} m/s"
@@ -274,10 +281,11 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 dem::CODE_VERSION,
                 serde_json::to_string(&report)?
             );
-            dem::bench_bed::write_packed(&bed, &out, &provenance)?;
+            dem_bench::settled_bed::write_packed(&bed, &out, &provenance)?;
             if let Some(data) = &lammps_data {
-                let density = dem::bench_bed::bench_material(0.1, young_scale).density_kg_m3;
-                dem::bench_bed::write_lammps_data(&bed, density, data)?;
+                let density =
+                    dem_bench::settled_bed::bench_material(0.1, young_scale).density_kg_m3;
+                dem_bench::settled_bed::write_lammps_data(&bed, density, data)?;
             }
             println!(
                 "{}",

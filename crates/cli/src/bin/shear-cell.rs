@@ -75,7 +75,7 @@ enum PlanFormat {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    dem::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
+    stage::run_cli(cli.threads, env!("BUILD_COMMIT"), || run(cli.cmd))
 }
 
 /// The `[fine]` section of `config` (with `preset`); every error names the file.
@@ -147,7 +147,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             for p in cfg.resolve()? {
                 // The time step is the one the run will use: build the point's scene.
                 let (scene, g) = shear_cell::cell::scene_text(&cfg, &p)?;
-                let (sim, _) = dem::scene::Scene::from_toml(&scene, &p.point_id)?.build()?;
+                let (sim, _) = dem::io::scene::Scene::from_toml(&scene, &p.point_id)?.build()?;
                 let rate = p.v_wall_m_s / cfg.gap_m();
                 let strain = cfg.transient_strain + cfg.measure_strain;
                 // Compression: the wall travels from the loose height to about the gap at
@@ -191,7 +191,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 PlanFormat::Slurm => {
                     let out = out.unwrap_or_else(|| PathBuf::from("results/fine").join(&cfg.name));
                     let worst = rows.iter().map(|r| r.3).fold(0.0, f64::max);
-                    let job = dem::slurm::JobArray {
+                    let job = stage::slurm::JobArray {
                         name: format!("shear-cell-{}", cfg.name),
                         workdir: std::env::current_dir()?.display().to_string(),
                         tasks: rows.iter().map(|r| r.0.point_id.clone()).collect(),
@@ -207,10 +207,10 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                             "# then the fit (closure-fit), e.g. `make fit` with the same CONFIG/PRESET/RESULTS".into(),
                         ],
                         cpus_per_task: cpus,
-                        time_limit_s: dem::slurm::time_limit_s(worst, cpus),
+                        time_limit_s: stage::slurm::time_limit_s(worst, cpus),
                         log_dir: out.join("slurm").display().to_string(),
                     };
-                    dem::slurm::emit(&job, script.as_deref())?;
+                    stage::slurm::emit(&job, script.as_deref())?;
                 }
             }
         }
@@ -220,7 +220,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
 
 /// `--config C [--preset P] --out O`, quoted for bash.
 fn stage_args(config: &std::path::Path, preset: Option<&str>, out: &std::path::Path) -> String {
-    dem::slurm::flags(&[
+    stage::slurm::flags(&[
         ("--config", Some(config.display().to_string())),
         ("--preset", preset.map(str::to_string)),
         ("--out", Some(out.display().to_string())),

@@ -36,7 +36,7 @@ struct Args {
 fn main() -> std::process::ExitCode {
     let a = Args::parse();
     // The matrix runs its cells in parallel over the default pool: no --threads.
-    dem::run_cli(None, env!("BUILD_COMMIT"), || matrix(a))
+    stage::run_cli(None, env!("BUILD_COMMIT"), || matrix(a))
 }
 
 fn matrix(a: Args) -> Result<()> {
@@ -101,25 +101,24 @@ fn matrix(a: Args) -> Result<()> {
         count("failed"),
     );
     let md = stress::matrix::markdown(&results);
-    let prov = serde_json::to_string_pretty(&serde_json::json!({
-        "code_version": format!("stress {}", env!("CARGO_PKG_VERSION")),
-        "dem_version": dem::CODE_VERSION,
-        "build_commit": dem::build_commit(),
-        "command": std::env::args().collect::<Vec<_>>().join(" "),
-        "axes": format!("{axes:?}"),
-        "cells": n,
-        "bounded": bounded,
-        "refused": refused,
-        "stopped": stopped,
-        "failed": failed,
-        "matrix_csv_sha256": dem::output::sha256_bytes(csv.as_bytes()),
-    }))? + "\n";
+    let prov = serde_json::to_string_pretty(&stress::matrix::MatrixProvenance {
+        origin: stage::provenance::Origin::now(stress::matrix::CODE_VERSION),
+        dem_version: dem::CODE_VERSION.to_string(),
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        axes: format!("{axes:?}"),
+        cells: n,
+        bounded,
+        refused,
+        stopped,
+        failed,
+        matrix_csv_sha256: stage::sha256_bytes(csv.as_bytes()),
+    })? + "\n";
     for (name, text) in [
         ("matrix.csv", &csv),
         ("matrix.md", &md),
         ("provenance.json", &prov),
     ] {
-        dem::output::atomic_write(&a.out.join(name), text.as_bytes())?;
+        stage::atomic_write(&a.out.join(name), text.as_bytes())?;
     }
     eprintln!(
         "stress-matrix: {bounded} bounded, {refused} refused up front, {stopped} stopped by a guard, {failed} failed silently -> {}",

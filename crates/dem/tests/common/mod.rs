@@ -1,11 +1,11 @@
 //! Builders shared by the physics tests.
 #![allow(dead_code)]
-use dem::bodies::Body;
-use dem::domain::Domain;
-use dem::material::{DampingModel, Material};
-use dem::particles::{Particles, Sphere, FREE};
-use dem::simulation::Simulation;
-use dem::walls::{Shape, Wall};
+use dem::engine::simulation::Simulation;
+use dem::geometry::bodies::Body;
+use dem::geometry::domain::Domain;
+use dem::geometry::particles::{Particles, Sphere, FREE};
+use dem::geometry::walls::{Shape, Wall};
+use dem::physics::material::{DampingModel, Material};
 use dem::Vec3;
 
 pub fn granite(e: f64, mu: f64) -> Material {

@@ -70,7 +70,7 @@ fn coating(solid_fraction: f64) -> String {
     }
 }
 fn scene(text: &str) -> String {
-    match dem::scene::Scene::from_toml(text, "scene.toml").and_then(|s| s.build()) {
+    match dem::io::scene::Scene::from_toml(text, "scene.toml").and_then(|s| s.build()) {
         Ok(_) => "accepted".into(),
         Err(e) => e.to_string(),
     }

@@ -134,7 +134,7 @@ proptest! {
         let text = read(&format!("examples/{name}"));
         let m = apply(&text, &parsed(&text), &e);
         check(&m, &[], move |t| {
-            let mut s = dem::scene::Scene::from_toml(&t, name).map_err(|e| e.to_string())?;
+            let mut s = dem::io::scene::Scene::from_toml(&t, name).map_err(|e| e.to_string())?;
             s.base_dir = root().join("examples");
             s.build().map(|_| ()).map_err(|e| e.to_string())
         })?;

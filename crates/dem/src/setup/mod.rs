@@ -1,0 +1,2 @@
+//! Starting states.
+pub mod packing;
