@@ -1,9 +1,9 @@
 //! The compactor's provenance files, one type each, written and read through
 //! `stage::provenance` (schema, origin, one writer and reader). Key names are the files'
-//! keys; a change of them bumps `stage::provenance::PROVENANCE_SCHEMA`.
+//! keys; a change of them bumps `stage::provenance::PROVENANCE_SCHEMA`. A leaf: it imports
+//! only the config's types (the study's own provenance is in `study.rs`, beside its spec).
 use crate::closure_range::ClosureRange;
 use crate::config::{Binder, Levers, Regime};
-use crate::study::StudySpec;
 use serde::{Deserialize, Serialize};
 use stage::provenance::Origin;
 use std::collections::BTreeMap;
@@ -125,24 +125,6 @@ pub struct FigureProvenance {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub summary_csv_sha256: Option<String>,
     pub png_sha256: String,
-}
-
-/// `OUT/study.provenance.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct StudyProvenance {
-    #[serde(flatten)]
-    pub origin: Origin,
-    pub engine_version: String,
-    pub model_version: u32,
-    pub config_file: String,
-    pub config_sha256: String,
-    pub study: StudySpec,
-    pub runs_finished: usize,
-    pub runs_planned: usize,
-    pub curves_sha256: Hashes,
-    pub runs_csv_sha256: String,
-    pub contrasts_csv_sha256: String,
-    pub method: String,
 }
 
 /// The keys a run is skipped by, read from any provenance file that records them (those of

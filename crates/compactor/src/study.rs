@@ -135,6 +135,24 @@ pub fn load(config: &Path) -> Result<StudySpec> {
     Ok(s)
 }
 
+/// `OUT/study.provenance.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StudyProvenance {
+    #[serde(flatten)]
+    pub origin: stage::provenance::Origin,
+    pub engine_version: String,
+    pub model_version: u32,
+    pub config_file: String,
+    pub config_sha256: String,
+    pub study: StudySpec,
+    pub runs_finished: usize,
+    pub runs_planned: usize,
+    pub curves_sha256: crate::provenance::Hashes,
+    pub runs_csv_sha256: String,
+    pub contrasts_csv_sha256: String,
+    pub method: String,
+}
+
 /// The folder of one run.
 fn run_dir(out: &Path, arm: &str, seed: u64) -> PathBuf {
     out.join(arm).join(format!("seed_{seed}"))
@@ -424,7 +442,7 @@ pub fn analyse(config: &Path, out: &Path) -> Result<()> {
     atomic_write(&out.join("contrasts.csv"), &contrasts_csv)?;
     write_curves_figure(out, &s, &curve_hashes)?;
     let text = std::fs::read(config)?;
-    let prov = crate::provenance::StudyProvenance {
+    let prov = StudyProvenance {
         origin: stage::provenance::Origin::now(crate::CODE_VERSION),
         engine_version: dem::CODE_VERSION.to_string(),
         model_version: crate::MODEL_VERSION,
