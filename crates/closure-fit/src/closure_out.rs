@@ -250,6 +250,5 @@ pub fn recorded_input_sha256(provenance: &std::path::Path) -> Option<String> {
     struct Recorded {
         input_sha256: Option<String>,
     }
-    let text = std::fs::read_to_string(provenance).ok()?;
-    serde_json::from_str::<Recorded>(&text).ok()?.input_sha256
+    stage::provenance::recorded::<Recorded>(provenance)?.input_sha256
 }

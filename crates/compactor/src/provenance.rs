@@ -127,9 +127,8 @@ pub struct FigureProvenance {
     pub png_sha256: String,
 }
 
-/// The keys a run is skipped by, read from any provenance file that records them (those of
-/// every schema: the input hash already holds the code and model versions, so a file whose
-/// hash matches holds the same numbers whatever its layout).
+/// The keys a run or a summary is skipped by (read with `stage::provenance::recorded`, from
+/// a file of any schema).
 #[derive(Debug, Clone, Deserialize)]
 pub struct Recorded {
     pub input_sha256: Option<String>,

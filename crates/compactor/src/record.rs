@@ -162,6 +162,5 @@ pub(crate) fn holds(
 
 /// The skip keys of a provenance file (None: no readable provenance).
 fn recorded(provenance: &Path) -> Option<crate::provenance::Recorded> {
-    let text = std::fs::read_to_string(provenance).ok()?;
-    serde_json::from_str(&text).ok()
+    stage::provenance::recorded(provenance)
 }

@@ -102,12 +102,6 @@ impl Bar {
         self
     }
 
-    /// The total changed (e.g. a planned strain extended); the count stays.
-    pub fn set_total(&mut self, total: u64) {
-        self.total = total.max(1);
-        self.bar.set_length(self.total);
-    }
-
     /// Remove the bar (its work is done or abandoned).
     pub fn finish(self) {
         self.bar.finish_and_clear();

@@ -62,6 +62,14 @@ pub fn read<T: DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
     serde_json::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
+/// The keys `T` names, from a provenance file of any schema (None: no file, or not JSON
+/// with those keys). For skip decisions, which key on one hash: a hash holds the code and
+/// model versions, so a file whose hash matches holds the same numbers whatever its layout.
+pub fn recorded<T: DeserializeOwned>(path: &Path) -> Option<T> {
+    let text = std::fs::read_to_string(path).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
