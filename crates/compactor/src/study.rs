@@ -173,10 +173,7 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
     let start = Instant::now();
     // A bar over the runs on a terminal; the start and end of each run as lines.
     let reporter = stage::progress::Reporter::new(false);
-    let finished = Mutex::new((
-        0u64,
-        reporter.bar("study: run", total as u64).without_log_lines(),
-    ));
+    let finished = Mutex::new(reporter.bar("study: run", total as u64).without_log_lines());
     let worker = || -> Result<()> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
         loop {
@@ -215,10 +212,7 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
                     failures.lock().expect("failures").push(msg);
                 }
             }
-            let mut done = finished.lock().expect("finished");
-            done.0 += 1;
-            let n = done.0;
-            done.1.set(n, String::new);
+            finished.lock().expect("finished").inc(String::new);
         }
     };
     std::thread::scope(|scope| -> Result<()> {
@@ -229,7 +223,7 @@ pub fn run(config: &Path, out: &Path, jobs: usize) -> Result<()> {
         }
         Ok(())
     })?;
-    finished.into_inner().expect("finished").1.finish();
+    finished.into_inner().expect("finished").finish();
     let failed = failures.into_inner().expect("failures");
     if !failed.is_empty() {
         bail!(

@@ -232,7 +232,7 @@ pub fn run_sweep(config_path: &Path, opts: &SweepOptions) -> Result<Vec<SweepRow
         write_point(&dir, &outcome)?;
         let _ = std::fs::remove_file(dir.join("checkpoint.bin"));
         point_bar.finish();
-        sweep_bar.set(k as u64 + 1, String::new);
+        sweep_bar.inc(String::new);
         let r = &outcome.row;
         reporter.note(format!(
             "shear-cell: point {} done in {:.1} s: I {:.3e}, J {:.3e}, mu_eff {:.4} +- {:.4}, phi {:.4} +- {:.4}{}",

@@ -95,6 +95,11 @@ impl Bar {
         }
     }
 
+    /// One more unit done (loops that finish units in any order, e.g. parallel runs).
+    pub fn inc(&mut self, detail: impl FnOnce() -> String) {
+        self.set(self.bar.position() + 1, detail);
+    }
+
     /// No timed log lines for this bar: for loops that write a line of their own per unit
     /// of work (a gyration, a study's run); the terminal's bar stays.
     pub fn without_log_lines(mut self) -> Self {
