@@ -20,6 +20,7 @@ FIT_DIR = $(RESULTS)/fit/$(PRESET)
 COARSE_DIR = $(RESULTS)/compaction/$(PRESET)
 REPORT = $(RESULTS)/$(if $(filter quick,$(PRESET)),REPORT.md,REPORT-$(PRESET).md)
 FINE_ARGS = --config $(CONFIG) --preset $(PRESET) --out $(FINE_DIR)
+REPORT_ARGS = --config $(CONFIG) --preset $(PRESET) --results $(RESULTS) --out $(REPORT)
 COARSE_ARGS = --config $(CONFIG) --preset $(PRESET) --closure $(FIT_DIR)/closure.toml --out $(COARSE_DIR)
 
 help: ## List the targets
@@ -61,12 +62,12 @@ coarse: $(BUILD) ## Compactor for every binder (JOBS at once), or BINDER=name, w
 	  xargs -P $(JOBS) -I{} $(BIN)/compactor --threads 1 run $(COARSE_ARGS) --binder {})
 	$(BIN)/compactor summary $(COARSE_ARGS)
 
-report: ## RESULTS/REPORT.md (PRESET=quick; REPORT-PRESET.md otherwise) from the stages' outputs
-	python3 scripts/report.py report --config $(CONFIG) --preset $(PRESET) --results $(RESULTS) --out $(REPORT)
+report: $(BUILD) ## RESULTS/REPORT.md (PRESET=quick; REPORT-PRESET.md otherwise) from the stages' outputs
+	$(BIN)/report write $(REPORT_ARGS)
 
 audit: $(BUILD) ## Walk the chain report -> compaction -> closure -> sweep; fails on any broken hash
 	$(BIN)/closure-fit audit $(FIT_DIR)/closure.toml
-	python3 scripts/report.py audit --config $(CONFIG) --preset $(PRESET) --results $(RESULTS) --out $(REPORT)
+	$(BIN)/report audit $(REPORT_ARGS)
 
 clean-pipeline: ## Remove PRESET's pipeline outputs (sweep, fit, compaction, report): the next make pipeline recomputes them
 	rm -rf $(FINE_DIR) $(FIT_DIR) $(COARSE_DIR) $(REPORT)

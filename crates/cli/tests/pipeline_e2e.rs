@@ -7,7 +7,7 @@
 //! folder while another holds its lock is refused and changes nothing.
 //!
 //! Uses the workspace's release binaries next to this test's `compactor` (built by `cargo
-//! test --release --workspace`, which `make test` runs), `make`, `flock` and `python3`.
+//! test --release --workspace`, which `make test` runs), `make` and `flock`.
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -22,7 +22,7 @@ fn bin_dir() -> PathBuf {
         .parent()
         .unwrap()
         .to_path_buf();
-    for b in ["shear-cell", "closure-fit"] {
+    for b in ["shear-cell", "closure-fit", "report"] {
         assert!(
             dir.join(b).exists(),
             "{} is missing: build the whole workspace (make test: cargo test --profile ci --workspace)",
