@@ -101,6 +101,20 @@ pub struct Levers {
     /// each binder fills its own specimen. The filling binder's own run is unchanged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filling_binder: Option<String>,
+    /// Multiple time stepping of the coating during the gyrations (engine:
+    /// `dem::engine::simulation::Simulation::lubrication_every_steps`): the lubrication
+    /// between spheres acts every k-th step as k steps' impulse. 1 (default): every step.
+    /// The filling always runs at 1, so fillings stay shared. Not a default until its
+    /// error on the ensemble is measured (docs/performance.md).
+    #[serde(default = "every_step", skip_serializing_if = "is_every_step")]
+    pub lubrication_every_steps: u32,
+}
+
+fn every_step() -> u32 {
+    1
+}
+fn is_every_step(k: &u32) -> bool {
+    *k == 1
 }
 
 /// `coarse.levers.viscosity_time_scaling`: what the gyration speed-up S does to the coating.
@@ -160,6 +174,7 @@ impl Default for Levers {
             force: false,
             lubrication_max_shear_rate_1_s: CeilingLever::default(),
             filling_binder: None,
+            lubrication_every_steps: every_step(),
         }
     }
 }
@@ -413,6 +428,13 @@ impl CoarseConfig {
                     "coarse.levers.lubrication_max_shear_rate_1_s must be \"contact_step\", \"none\" or a rate > 0 (1/s), got {c}"
                 );
             }
+        }
+        let max_every = dem::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
+        if !(1..=max_every).contains(&l.lubrication_every_steps) {
+            bail!(
+                "coarse.levers.lubrication_every_steps must be an integer in 1..={max_every}, got {}",
+                l.lubrication_every_steps
+            );
         }
         self.mix.validate()?;
         let dmax = self.mix.sieves_m[0];

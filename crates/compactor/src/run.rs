@@ -325,6 +325,7 @@ pub fn run_binder(
             );
         }
         sim.lubrication = own;
+        sim.set_lubrication_every_steps(cfg.levers.lubrication_every_steps);
         if ctl.verbose && filling.name != binder.name {
             eprintln!(
                 "  {} filled with the coating of {} (coarse.levers.filling_binder); its own from here on",

@@ -41,12 +41,36 @@ radius_m = 1.0e-4
 /// linearly at rate F / (6 pi eta R*^2) while h_min < h < h_max.
 #[test]
 fn squeeze_film_follows_reynolds() {
+    squeeze_film_against_reynolds(1);
+}
+
+/// The same squeeze film with the coating applied every 10 steps as 10 steps' impulse
+/// (multiple time stepping), at eta = 0.24 Pa s: the film's rate is the same law to the
+/// single-step test's 2 %. The impulse form's error grows with k dt c / m, the fraction of
+/// the damping time one period spans: at eta = 10 Pa s (the single-step test's stiff case)
+/// the film runs 4 % slow at k = 10, which is the lever's limit (docs/performance.md), not
+/// a pass.
+#[test]
+fn squeeze_film_follows_reynolds_with_the_coating_every_10_steps() {
+    squeeze_film_against_reynolds(10);
+}
+
+fn squeeze_film_against_reynolds(every: u32) {
     // <d> = 0.2 mm: h_min = 0.02 mm, h_max = 0.2 mm. Gravity scaled with eta so both cases
     // run at the same rate (~9.6 1/s); m/c * rate < 2e-3 (inertia negligible).
-    for (eta, g) in [(0.24, 9.81), (10.0, 9.81 * 10.0 / 0.24)] {
-        let scene =
-            dem::io::scene::Scene::from_toml(&scene_text(eta, g, 1.9e-4), "inline").unwrap();
+    let cases: &[(f64, f64)] = if every == 1 {
+        &[(0.24, 9.81), (10.0, 9.81 * 10.0 / 0.24)]
+    } else {
+        &[(0.24, 9.81)]
+    };
+    for &(eta, g) in cases {
+        let text = scene_text(eta, g, 1.9e-4).replace(
+            "[fluid]\n",
+            &format!("[fluid]\nlubrication_every_steps = {every}\n"),
+        );
+        let scene = dem::io::scene::Scene::from_toml(&text, "inline").unwrap();
         let (mut sim, _) = scene.build().unwrap();
+        assert_eq!(sim.lubrication_every_steps(), every);
         let law = sim.lubrication.unwrap();
         assert!((law.h_min_m - 2e-5).abs() < 1e-18 && (law.h_max_m - 2e-4).abs() < 1e-18);
         let (a, b) = (by_id(&sim, 0), by_id(&sim, 1));
@@ -73,7 +97,7 @@ fn squeeze_film_follows_reynolds() {
             }
         }
         eprintln!(
-            "squeeze film eta {eta} Pa s: {checked} intervals checked against rate {rate:.4} 1/s"
+            "squeeze film eta {eta} Pa s, coating every {every} steps: {checked} intervals checked against rate {rate:.4} 1/s"
         );
         assert!(checked > 20);
     }
@@ -362,4 +386,21 @@ vel_m_s = [0.0, 0.0, -{v}]
     .unwrap_err()
     .to_string();
     assert!(bad.contains("fluid.wall_h_max_m"), "{bad}");
+}
+
+/// `fluid.lubrication_every_steps` outside 1..=100 is refused, naming the field and range.
+#[test]
+fn lubrication_every_steps_out_of_range_is_refused() {
+    for k in [0, 101] {
+        let text = scene_text(0.24, 9.81, 1.9e-4).replace(
+            "[fluid]\n",
+            &format!("[fluid]\nlubrication_every_steps = {k}\n"),
+        );
+        let scene = dem::io::scene::Scene::from_toml(&text, "inline").unwrap();
+        let err = scene.build().expect_err("refused").to_string();
+        assert!(
+            err.contains("fluid.lubrication_every_steps") && err.contains("1..=100"),
+            "{err}"
+        );
+    }
 }

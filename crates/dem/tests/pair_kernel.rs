@@ -156,10 +156,15 @@ fn state_bits(sim: &Simulation) -> Vec<Vec<[u64; 3]>> {
 
 #[test]
 fn steps_on_one_two_and_three_threads_are_bit_identical() {
-    for lubricated in [false, true] {
+    // (lubricated, the coating every k steps): k = 3 walks the near pairs alone on two
+    // steps of three.
+    for (lubricated, every) in [(false, 1), (true, 1), (true, 3)] {
         let mut states = Vec::new();
         for threads in [1, 2, 3] {
             let mut sim = scene(2, DampingModel::TsujiClamped, lubricated, 5);
+            if lubricated {
+                sim.set_lubrication_every_steps(every);
+            }
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
@@ -175,11 +180,71 @@ fn steps_on_one_two_and_three_threads_are_bit_identical() {
         }
         assert!(
             states[1] == states[0],
-            "lubricated {lubricated}: 2 threads differ"
+            "lubricated {lubricated}, every {every}: 2 threads differ"
         );
         assert!(
             states[2] == states[0],
-            "lubricated {lubricated}: 3 threads differ"
+            "lubricated {lubricated}, every {every}: 3 threads differ"
         );
     }
+}
+
+/// The coating applied every 3 steps (multiple time stepping): on the steps that are
+/// multiples of 3 the forces are contact + 3 x lubrication of every pair, on the others the
+/// contacts alone (the walk then visits only the pairs that can touch), bit for bit against
+/// the pair-by-pair parts summed in list order, over six consecutive steps.
+#[test]
+fn a_coating_every_3_steps_acts_3_fold_on_every_third_step_and_not_between() {
+    let mut sim = scene(2, DampingModel::TsujiClamped, true, 7);
+    sim.set_lubrication_every_steps(3);
+    let (mut on, mut off) = (0, 0);
+    for _ in 0..6 {
+        sim.step().unwrap();
+        let impulse = if sim.step % 3 == 0 { 3.0 } else { 0.0 };
+        let p = &sim.particles;
+        let mut f: Vec<Vec3> = (0..p.len()).map(|i| p.mass[i] * sim.gravity).collect();
+        let mut lubricated_pairs = 0;
+        for (i, j, contact, lubrication) in sim.pair_force_split() {
+            let touching = contact != Vec3::zeros();
+            lubricated_pairs += (!touching) as usize;
+            let fq = match (impulse == 0.0, touching) {
+                (true, false) => continue,
+                (true, true) => contact,
+                (false, false) => impulse * lubrication,
+                (false, true) => contact + impulse * lubrication,
+            };
+            f[i] += fq;
+            f[j] -= fq;
+        }
+        assert!(
+            lubricated_pairs > 100,
+            "too few lubricated-only pairs: {lubricated_pairs}"
+        );
+        // This step's forces again at the same state and histories, without advancing
+        // them (dt 0), as the pair-by-pair parts were taken (before: the kernel stores the
+        // histories it projects, and projecting twice changes their last bits).
+        sim.compute_forces(0.0);
+        let worst = f
+            .iter()
+            .zip(&sim.particles.force)
+            .map(|(a, b)| (a - b).norm() / a.norm().max(1e-30))
+            .fold(0.0, f64::max);
+        let differing = f
+            .iter()
+            .zip(&sim.particles.force)
+            .filter(|(a, b)| a != b)
+            .count();
+        assert!(
+            bits(&f) == bits(&sim.particles.force),
+            "step {} (impulse {impulse}): forces differ from the pair-by-pair parts \
+             ({differing} spheres, worst relative {worst:.3e})",
+            sim.step
+        );
+        if impulse == 0.0 {
+            off += 1;
+        } else {
+            on += 1;
+        }
+    }
+    assert_eq!((on, off), (2, 4));
 }

@@ -109,6 +109,72 @@ fn resumed_run_is_bit_identical_to_uninterrupted() {
     }
 }
 
+/// A coated packing falling onto a floor, its coating applied every 3 steps (multiple time
+/// stepping): a run cut at awkward steps (not multiples of 3, between checkpoints) and
+/// resumed on another thread count ends bit-identical to the uninterrupted run, as do 1
+/// and 2 threads: the period's phase is the step count, and the near-pair list is remade
+/// from the rebuild's positions after a restart.
+#[test]
+fn coating_every_3_steps_resumes_and_threads_bit_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("coated_bed.toml");
+    std::fs::write(
+        &scene,
+        r#"schema_version = 1
+seed = 3
+[time]
+duration_s = 0.02
+[output]
+interval_steps = 1000
+checkpoint_interval_steps = 2000
+[domain]
+lo_m = [0.0, 0.0, 0.0]
+hi_m = [0.012, 0.012, 0.03]
+periodic = [true, true, false]
+gravity_m_s2 = [0.0, 0.0, -200.0]
+[[material]]
+name = "granite"
+[fluid]
+viscosity_pa_s = 0.3
+lubrication_every_steps = 3
+[[wall]]
+name = "floor"
+type = "plane"
+point_m = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+[[packing]]
+count = 300
+box_lo_m = [0.0, 0.0, 0.0005]
+box_hi_m = [0.012, 0.012, 0.03]
+diameter = { distribution = "uniform", min_m = 1.0e-3, max_m = 1.5e-3 }
+"#,
+    )
+    .unwrap();
+    let (whole, cut, two) = (
+        tmp.path().join("whole"),
+        tmp.path().join("cut"),
+        tmp.path().join("two"),
+    );
+    let s_whole = run(&scene, &whole, 1, None);
+    let s_two = run(&scene, &two, 2, None);
+    assert_eq!(
+        s_whole.state_checksum, s_two.state_checksum,
+        "1 vs 2 threads"
+    );
+    same_outputs(&whole, &two);
+    let first = run(&scene, &cut, 2, Some(3001));
+    assert!(!first.already_complete && first.steps == 3001);
+    let second = run(&scene, &cut, 1, Some(2003));
+    assert!(second.resumed_from_step.is_some());
+    let last = run(&scene, &cut, 2, None);
+    assert!(last.resumed_from_step.is_some());
+    assert_eq!(
+        s_whole.state_checksum, last.state_checksum,
+        "resumed vs uninterrupted"
+    );
+    same_outputs(&whole, &cut);
+}
+
 /// 5,000 spheres of the reference sizes (1.0-1.5 mm) placed at random in a 20 mm periodic
 /// box over the floor, at rest: a deterministic stand-in for a settled bed (seeded), made
 /// in a moment.

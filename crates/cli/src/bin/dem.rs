@@ -54,6 +54,10 @@ enum Cmd {
         /// Add lubrication by a fluid of this viscosity (h_min = <d>/10, h_max = <d>).
         #[arg(long)]
         lubrication_pa_s: Option<f64>,
+        /// With --lubrication-pa-s: apply the lubrication between spheres every K steps as
+        /// K steps' impulse (multiple time stepping; docs/scene-format.md, [fluid]).
+        #[arg(long, default_value_t = 1)]
+        lubrication_every_steps: u32,
         /// Sliding friction of the spheres and the wall (the peer deck's 0.1; 0 measures
         /// what a frictionless scene costs).
         #[arg(long, default_value_t = 0.1)]
@@ -153,9 +157,19 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             replicate,
             damping,
             lubrication_pa_s,
+            lubrication_every_steps,
             friction,
             rebuilds,
         } => {
+            let max_every = dem::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
+            if !(1..=max_every).contains(&lubrication_every_steps) {
+                anyhow::bail!(
+                    "--lubrication-every-steps must be in 1..={max_every}, got {lubrication_every_steps}"
+                );
+            }
+            if lubrication_every_steps != 1 && lubrication_pa_s.is_none() {
+                anyhow::bail!("--lubrication-every-steps needs --lubrication-pa-s");
+            }
             if !(0.0..=10.0).contains(&friction) {
                 anyhow::bail!("--friction must be in [0, 10], got {friction}");
             }
@@ -185,6 +199,19 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                 lubrication_pa_s,
                 friction,
             );
+            sim.set_lubrication_every_steps(lubrication_every_steps);
+            // The bench sets dt itself (the peer deck's) and checks no limit: its lubricated
+            // runs already sit above the conservative explicit limit (every pair at h_min)
+            // and are stable because few pairs are that close. The limit is printed; an
+            // unstable period stops at the speed guard with the sphere named.
+            if lubrication_every_steps > 1 {
+                let limit = dem::engine::timestep::lubrication_step(&sim, 0.1);
+                eprintln!(
+                    "dem bench: coating every {lubrication_every_steps} steps: conservative \
+                     explicit limit {limit:.3e} s at that period, dt {:.3e} s",
+                    sim.dt
+                );
+            }
             for _ in 0..warmup {
                 sim.step()?;
             }
@@ -241,6 +268,7 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
                     "state_checksum": checksum,
                     "bed_file": path.display().to_string(),
                     "lubrication_pa_s": lubrication_pa_s,
+                    "lubrication_every_steps": lubrication_every_steps,
                     "friction": friction,
                 })
             );

@@ -126,6 +126,20 @@ pub(crate) struct PairCtx<'a> {
     pub shifts: [Vec3; 27],
     pub dt: f64,
     pub lubrication: Option<LubricationLaw>,
+    /// The factor on this step's lubrication forces between spheres: 1 when they act every
+    /// step; k on the steps where a coating applied every k steps acts (an impulse of k
+    /// steps' worth, r-RESPA), 0 on the steps between, where only the contacts act
+    /// ([`crate::engine::simulation::Simulation::lubrication_every_steps`]).
+    pub lubrication_impulse: f64,
+    /// Per listed pair, 1 if it can touch before the next rebuild (its gap at the rebuild
+    /// below the skin), 0 if not; empty when not made. On the steps where a coating applied
+    /// every k steps does not act, the walk skips the pairs marked 0: nothing acts on them
+    /// and their history is already zero ([`crate::engine::simulation::Simulation`]'s
+    /// `near_contact_flags`).
+    pub near_contact: &'a [u8],
+    /// The listed pairs marked 1 in `near_contact`, in list order: the contacts-only steps
+    /// walk these rows' near pairs alone instead of filtering the whole list.
+    pub near_pairs: &'a [u32],
     /// The contact law when every pair has the same one (a single material): lanes then
     /// skip the per-pair constants.
     pub uniform_law: Option<ContactLaw>,
@@ -549,6 +563,31 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
     emit: E,
 ) {
     let pairs = pl.row_start[rows.start] as usize..pl.row_start[rows.end] as usize;
+    // One length for both, so one bounds check covers a pair's history and flag.
+    let len = hist.len();
+    let mut own = OwnHistories {
+        hist,
+        maybe_hist: &mut maybe_hist[..len],
+        base,
+    };
+    if LUB && ctx.lubrication_impulse == 0.0 && !ctx.near_pairs.is_empty() {
+        // A contacts-only step of a coating applied every k steps: the near pairs of these
+        // rows, in list order (the others cannot touch: `PairCtx::near_contact`).
+        let near = ctx.near_pairs;
+        let a = near.partition_point(|&q| (q as usize) < pairs.start);
+        let b = near.partition_point(|&q| (q as usize) < pairs.end);
+        let walk = near[a..b].iter().map(|&q| {
+            let q = q as usize;
+            WalkPair {
+                i: owner[q] as usize,
+                q,
+                j: pl.partner[q] as usize,
+                shift: pl.shift[q],
+            }
+        });
+        evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
+        return;
+    }
     let (i, j, s) = (
         &owner[pairs.clone()],
         &pl.partner[pairs.clone()],
@@ -562,13 +601,6 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
             j: j as usize,
             shift: s,
         });
-    // One length for both, so one bounds check covers a pair's history and flag.
-    let len = hist.len();
-    let mut own = OwnHistories {
-        hist,
-        maybe_hist: &mut maybe_hist[..len],
-        base,
-    };
     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
 }
 
@@ -608,6 +640,11 @@ pub(crate) fn evaluate_walk<
         material: &ctx.material[..n],
         kn: &ctx.kn[..np],
         sqrt_mk: &ctx.sqrt_mk[..np],
+        near_contact: if ctx.near_contact.is_empty() {
+            &[]
+        } else {
+            &ctx.near_contact[..np]
+        },
         ..*ctx
     };
     let (contact, lub) = &mut *lanes.0;
@@ -622,7 +659,15 @@ pub(crate) fn evaluate_walk<
     // The lane counts live in locals: in the lanes they were reloaded after every
     // history write (which the compiler cannot tell apart from them).
     let (mut nc, mut nl) = (0usize, 0usize);
+    // A lubricated list on a step where the coating does not act (multiple time stepping):
+    // the walk stays the lubricated one (branch on contact), the lubrication lanes stay empty.
+    let coating_acts = LUB && ctx.lubrication_impulse != 0.0;
+    // Contacts only: the pairs that cannot touch before the next rebuild are skipped.
+    let skip_far = LUB && !coating_acts && !ctx.near_contact.is_empty();
     for WalkPair { i, q, j, shift } in walk {
+        if skip_far && ctx.near_contact[q] == 0 {
+            continue;
+        }
         if LUB {
             hist.prefetch(q + PREFETCH_AHEAD);
         }
@@ -648,7 +693,7 @@ pub(crate) fn evaluate_walk<
         }
         // A candidate is always within h_max too, so the contact lanes never fill
         // before the lubrication lanes.
-        let full = if LUB {
+        let full = if coating_acts {
             lub.contact[nl] = if candidate {
                 (nc - 1) as u8
             } else {
@@ -663,12 +708,12 @@ pub(crate) fn evaluate_walk<
         };
         if full {
             (contact.pairs.len, lub.pairs.len) = (nc, nl);
-            flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
+            flush::<LUB, H, E>(ctx, coating_acts, contact, lub, hist, &mut emit);
             (nc, nl) = (0, 0);
         }
     }
     (contact.pairs.len, lub.pairs.len) = (nc, nl);
-    flush::<LUB, H, E>(ctx, contact, lub, hist, &mut emit);
+    flush::<LUB, H, E>(ctx, coating_acts, contact, lub, hist, &mut emit);
 }
 
 /// A block's lanes (~30 KiB), made once per thread's block and handed to every walk: small
@@ -693,6 +738,7 @@ impl std::fmt::Debug for KernelLanes {
 
 fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>(
     ctx: &PairCtx,
+    coating_acts: bool,
     contact: &mut ContactLanes,
     lub: &mut LubricationLanes,
     hist: &mut H,
@@ -704,12 +750,18 @@ fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>
     for k in 0..c.pairs.len {
         hist.store(c.pairs.q[k] as usize, get3(&c.hist, k));
     }
-    if LUB {
+    if coating_acts {
         lub.pairs.gather(ctx);
         with_widest_vectors(lub, ctx.lubrication.unwrap());
         let l = &*lub;
+        // Exactly 1 unless the coating acts every k steps: the product is then skipped
+        // so that k = 1 stays bit-identical to the engine before the lever.
+        let impulse = ctx.lubrication_impulse;
         for k in 0..l.pairs.len {
             let (mut f, mut ft) = (get3(&l.force, k), get3(&l.tangential, k));
+            if impulse != 1.0 {
+                (f, ft) = (impulse * f, impulse * ft);
+            }
             let m = l.contact[k] as usize;
             if m != NO_CONTACT as usize && c.overlap[m] > 0.0 {
                 f = get3(&c.force, m) + f;

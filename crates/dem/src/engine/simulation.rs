@@ -23,6 +23,12 @@ use crate::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// The largest multiple-time-stepping period of the coating accepted
+/// ([`Simulation::set_lubrication_every_steps`]): a Hertz contact lasts some tens of steps
+/// at the engine's safety factor, and an impulse spanning several contacts would no longer
+/// be a slowly varying force.
+pub const MAX_LUBRICATION_EVERY_STEPS: u32 = 100;
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Simulation {
     pub particles: Particles,
@@ -56,6 +62,14 @@ pub struct Simulation {
     pub max_overlap_fraction: f64,
     /// Lubrication by an interstitial fluid or coating; None for a dry scene.
     pub lubrication: Option<LubricationLaw>,
+    /// Multiple time stepping of the coating (r-RESPA's impulse form): the lubrication
+    /// forces between spheres act on the steps that are multiples of k, as k steps' worth
+    /// of impulse, and not on the others; the contacts (and the walls' coating) act every
+    /// step. 1 (the default) is the plain explicit step. The coating's forces are 1e-4 to
+    /// 4e-4 of the contact forces in the compactor and change slowly against them, which
+    /// is what makes this a candidate lever (issue 41); the explicit lubrication limit
+    /// then holds for k dt ([`crate::engine::timestep::lubrication_step`]).
+    lubrication_every_steps: u32,
     /// Mechanical energy at t = 0 (for the dissipation balance).
     pub initial_energy_j: f64,
     #[serde(skip)]
@@ -77,6 +91,11 @@ struct Scratch {
     owner: Vec<u32>,
     /// The pair kernel's lanes, one per block.
     lanes: Vec<KernelLanes>,
+    /// Per listed pair, whether it can touch before the next rebuild (made when the coating
+    /// acts every k > 1 steps and the list is new to it; `near_contact_flags`).
+    near_contact: Vec<u8>,
+    /// The indices of the pairs marked 1 in `near_contact`, in list order.
+    near_pairs: Vec<u32>,
 }
 
 /// A particle's force and torque before any interaction: its weight if free, zero if it
@@ -152,6 +171,7 @@ impl Simulation {
             max_speed_m_s,
             max_overlap_fraction: crate::engine::overlap_guard::DEFAULT_MAX_OVERLAP_FRACTION,
             lubrication: None,
+            lubrication_every_steps: 1,
             initial_energy_j: 0.0,
             scratch: Scratch::default(),
         }
@@ -171,6 +191,33 @@ impl Simulation {
     pub fn set_lubrication(&mut self, law: LubricationLaw) {
         self.neighbours.extra = law.h_max_m;
         self.lubrication = Some(law);
+    }
+
+    /// Apply the coating's forces between spheres every `k` steps (k >= 1; see the field).
+    pub fn set_lubrication_every_steps(&mut self, k: u32) {
+        assert!(
+            (1..=MAX_LUBRICATION_EVERY_STEPS).contains(&k),
+            "lubrication_every_steps must be in 1..={MAX_LUBRICATION_EVERY_STEPS}, got {k}"
+        );
+        self.lubrication_every_steps = k;
+    }
+
+    /// The multiple-time-stepping period of the coating (1: every step).
+    pub fn lubrication_every_steps(&self) -> u32 {
+        self.lubrication_every_steps
+    }
+
+    /// The factor on the lubrication forces between spheres at the current step: 1 every
+    /// step when k = 1; with k > 1, k on the steps that are multiples of k and 0 between.
+    fn lubrication_impulse(&self) -> f64 {
+        let k = self.lubrication_every_steps.max(1);
+        if k == 1 {
+            1.0
+        } else if self.step % k as u64 == 0 {
+            k as f64
+        } else {
+            0.0
+        }
     }
 
     /// Build the neighbour list and the forces at t = 0 (history not advanced).
@@ -210,6 +257,8 @@ impl Simulation {
         self.scratch.blocks = None;
         self.scratch.maybe_hist.clear();
         self.scratch.owner.clear();
+        self.scratch.near_contact.clear();
+        self.scratch.near_pairs.clear();
         let m = &self.particles.material;
         let nm = self.materials.len();
         self.scratch.uniform_law = m
@@ -463,6 +512,9 @@ impl Simulation {
             shifts: self.domain.shift_table(),
             dt,
             lubrication: self.lubrication,
+            lubrication_impulse: self.lubrication_impulse(),
+            near_contact: &self.scratch.near_contact,
+            near_pairs: &self.scratch.near_pairs,
             uniform_law: self.scratch.uniform_law,
             partner_prefetch: None,
         }
@@ -482,6 +534,15 @@ impl Simulation {
         let owner = self.take_owner();
         let mut lanes = std::mem::take(&mut self.scratch.lanes);
         lanes.resize_with(nblocks, KernelLanes::default);
+        if LUB
+            && self.lubrication_every_steps > 1
+            && self.scratch.near_contact.len() != self.pairs.len()
+        {
+            self.scratch.near_contact = self.near_contact_flags();
+            self.scratch.near_pairs = (0..self.pairs.len() as u32)
+                .filter(|&q| self.scratch.near_contact[q as usize] != 0)
+                .collect();
+        }
         let mut blocks = match self.scratch.blocks.take() {
             Some(b) if b.count() == nblocks => Some(b),
             _ if nblocks > 1 => Some(Blocks::new(&self.pairs, n, nblocks)),
@@ -530,6 +591,37 @@ impl Simulation {
         self.scratch.maybe_hist = maybe_hist;
         self.scratch.owner = owner;
         self.scratch.lanes = lanes;
+    }
+
+    /// Per listed pair, 1 if its gap at the last rebuild (positions `ref_pos`) is below the
+    /// skin (with 1e-6 of margin for rounding), else 0. Every particle has moved less than
+    /// half a skin since that rebuild (or the list would have been rebuilt), so a pair
+    /// marked 0 cannot touch before the next one; and its tangential history is zero (a
+    /// pair that touched in an earlier list was near in that list and was visited when it
+    /// separated). Made from `ref_pos`, not the current positions, so that a run resumed
+    /// from a checkpoint makes the same flags as the uninterrupted run.
+    fn near_contact_flags(&self) -> Vec<u8> {
+        let p = &self.particles;
+        let pl = &self.pairs;
+        let x0 = &self.neighbours.ref_pos;
+        let shifts = self.domain.shift_table();
+        let reach = self.neighbours.skin * (1.0 + 1e-6);
+        let n = p.len();
+        let parts: Vec<Vec<u8>> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut flags = Vec::new();
+                for i in c * CHUNK..((c + 1) * CHUNK).min(n) {
+                    for q in pl.row(i) {
+                        let j = pl.partner[q] as usize;
+                        let d = (x0[j] + shifts[pl.shift[q] as usize] - x0[i]).norm();
+                        flags.push((d - p.radius[i] - p.radius[j] < reach) as u8);
+                    }
+                }
+                flags
+            })
+            .collect();
+        parts.concat()
     }
 
     /// Each listed pair's row (made when the list is new to it).

@@ -128,6 +128,12 @@ pub fn limits(
 /// walls, with every lubricated neighbour taken at h_min (conservative for this packing):
 /// lambda_ij = c_n (1/m_i + 1/m_j) + c_t (1/m_i + 1/m_j + R_i^2/I_i + R_j^2/I_j).
 /// Closure viscosities are taken at gamma_dot = v / h_min. Infinite for a dry scene.
+///
+/// With the coating applied every k steps ([`Simulation::lubrication_every_steps`]) the
+/// sphere-sphere damping acts as one kick of k dt, so that part of the rate counts k times
+/// (the walls' coating acts every step and counts once).
+///
+/// [`Simulation::lubrication_every_steps`]: crate::engine::simulation::Simulation::lubrication_every_steps
 pub fn lubrication_step(sim: &crate::engine::simulation::Simulation, v: f64) -> f64 {
     match sim.lubrication {
         Some(law) => lubrication_step_of(sim, &law, v),
@@ -153,6 +159,7 @@ fn lubrication_step_of(
     };
     let shifts = sim.domain.shift_table();
     let reach = law.h_max_m + sim.neighbours.skin;
+    let every = sim.lubrication_every_steps() as f64;
     let mut rate = vec![0.0f64; n];
     let pl = &sim.pairs;
     for i in 0..n {
@@ -170,7 +177,7 @@ fn lubrication_step_of(
                 v,
             );
             let ((mi, ii), (mj, ij)) = (inv(i), inv(j));
-            let lam = cn * (mi + mj) + ct * (mi + mj + ii + ij);
+            let lam = every * (cn * (mi + mj) + ct * (mi + mj + ii + ij));
             rate[i] += lam;
             rate[j] += lam;
         }

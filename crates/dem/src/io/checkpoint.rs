@@ -11,7 +11,9 @@ use std::path::Path;
 // v3: the lubrication law carries its shear-rate ceiling (max_shear_rate_1_s).
 // v4: the lubrication law carries the walls' reach (wall_h_max_m) and a closure coating its
 // time compression.
-const MAGIC: &str = "dem-checkpoint-v4";
+// v5: the simulation carries the coating's multiple-time-stepping period
+// (lubrication_every_steps).
+const MAGIC: &str = "dem-checkpoint-v5";
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct StreamState {

@@ -66,6 +66,7 @@ impl Scene {
         let inputs_sha256 = match lubrication {
             Some((law, inputs)) => {
                 sim.set_lubrication(law);
+                sim.set_lubrication_every_steps(self.lubrication_every_steps()?);
                 inputs
             }
             None => Vec::new(),

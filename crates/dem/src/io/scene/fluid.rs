@@ -1,12 +1,25 @@
 //! The `[fluid]` section: the coating's lubrication law (Eqs. 3-5) with its viscosity
 //! source, gaps and shear-rate ceiling, checked field by field.
 use super::{InputHashes, Scene};
+use crate::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
 use crate::error::{DemError, Result};
 use crate::physics::lubrication::{
     ClosureViscosity, ConstantViscosity, LubricationLaw, ShearRateCeiling, Viscosity,
 };
 
 impl Scene {
+    /// `fluid.lubrication_every_steps` (1 when unset or without a fluid), checked.
+    pub(super) fn lubrication_every_steps(&self) -> Result<u32> {
+        match self.fluid.as_ref().and_then(|f| f.lubrication_every_steps) {
+            None => Ok(1),
+            Some(k) if (1..=MAX_LUBRICATION_EVERY_STEPS).contains(&k) => Ok(k),
+            Some(k) => Err(DemError::invalid(
+                "fluid.lubrication_every_steps",
+                format!("must be an integer in 1..={MAX_LUBRICATION_EVERY_STEPS}, got {k}"),
+            )),
+        }
+    }
+
     /// The lubrication law of `[fluid]`, and the files it read.
     pub(super) fn lubrication(
         &self,

@@ -83,6 +83,11 @@ pub struct FluidSpec {
     /// Shear-rate ceiling of the viscosity source (none by default; `crate::physics::lubrication`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_shear_rate_1_s: Option<crate::physics::lubrication::ShearRateCeiling>,
+    /// Multiple time stepping of the coating: the lubrication between spheres acts every
+    /// k-th step as k steps' impulse (default 1, every step;
+    /// `crate::engine::simulation::Simulation::lubrication_every_steps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lubrication_every_steps: Option<u32>,
 }
 
 fn default_materials() -> Vec<Material> {
