@@ -67,7 +67,7 @@ pub struct Simulation {
     /// of impulse, and not on the others; the contacts (and the walls' coating) act every
     /// step. 1 (the default) is the plain explicit step. The coating's forces are 1e-4 to
     /// 4e-4 of the contact forces in the compactor and change slowly against them, which
-    /// is what makes this a candidate lever (issue 41); the explicit lubrication limit
+    /// is what makes this a candidate lever (docs/performance.md); the explicit lubrication limit
     /// then holds for k dt ([`crate::engine::timestep::lubrication_step`]).
     lubrication_every_steps: u32,
     /// Mechanical energy at t = 0 (for the dissipation balance).
