@@ -156,7 +156,7 @@ fn state_bits(sim: &Simulation) -> Vec<Vec<[u64; 3]>> {
 
 #[test]
 fn steps_on_one_two_and_three_threads_are_bit_identical() {
-    // (lubricated, the coating every k steps): k = 3 walks the near pairs alone on two
+    // (lubricated, the coating every k steps): k = 3 skips the far pairs on two
     // steps of three.
     for (lubricated, every) in [(false, 1), (true, 1), (true, 3)] {
         let mut states = Vec::new();

@@ -112,7 +112,7 @@ fn resumed_run_is_bit_identical_to_uninterrupted() {
 /// A coated packing falling onto a floor, its coating applied every 3 steps (multiple time
 /// stepping): a run cut at awkward steps (not multiples of 3, between checkpoints) and
 /// resumed on another thread count ends bit-identical to the uninterrupted run, as do 1
-/// and 2 threads: the period's phase is the step count, and the near-pair list is remade
+/// and 2 threads: the period's phase is the step count, and the near-pair flags are remade
 /// from the rebuild's positions after a restart.
 #[test]
 fn coating_every_3_steps_resumes_and_threads_bit_identically() {

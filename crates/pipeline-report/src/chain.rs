@@ -3,7 +3,7 @@
 //! the summary. Every file is read through the type its stage writes it with
 //! (`stage::provenance::read`, which refuses another provenance schema); a file that does
 //! not read is a broken link, named, not a crash.
-use crate::layout::Layout;
+use crate::layout::{sha256_or_missing, Layout, TREND_FILES};
 use crate::tables::Table;
 use compactor::provenance::{BinderProvenance, SummaryProvenance, TrendProvenance};
 use gsr::ClosureFile;
@@ -37,7 +37,7 @@ fn short(h: &str) -> &str {
 /// Every link of the chain of `layout`, in a fixed order.
 pub fn links(layout: &Layout) -> Vec<Link> {
     let mut out = Vec::new();
-    let sweep_sha = sha(&layout.sweep_csv).unwrap_or_else(|| "missing".into());
+    let sweep_sha = sha256_or_missing(&layout.sweep_csv);
     match read::<SweepProvenance>(&layout.sweep_provenance()) {
         Ok(p) => out.push(link(
             format!(
@@ -87,7 +87,7 @@ pub fn links(layout: &Layout) -> Vec<Link> {
     ));
     let closure_file_sha = sha(&layout.closure).unwrap_or_default();
     for b in &layout.binders {
-        let (prov, curve) = (layout.curve_provenance(b), layout.curve(b));
+        let (prov, curve) = (layout.coarse_provenance(b), layout.coarse_csv(b));
         if !prov.exists() || !curve.exists() {
             out.push(link(format!("{b}: curve and provenance exist"), false));
             continue;
@@ -113,7 +113,7 @@ pub fn links(layout: &Layout) -> Vec<Link> {
             Err(e) => out.push(link(format!("{b}: {e:#}"), false)),
         }
     }
-    let summary = match read::<SummaryProvenance>(&layout.summary_provenance()) {
+    let summary = match read::<SummaryProvenance>(&layout.coarse_provenance("summary")) {
         Ok(s) => s,
         Err(e) => {
             out.push(link(format!("summary provenance: {e:#}"), false));
@@ -128,10 +128,10 @@ pub fn links(layout: &Layout) -> Vec<Link> {
     }
     out.push(link(
         "summary.csv sha256 = its provenance",
-        sha(&layout.summary_csv()).as_deref() == Some(summary.summary_csv_sha256.as_str()),
+        sha(&layout.coarse_csv("summary")).as_deref() == Some(summary.summary_csv_sha256.as_str()),
     ));
-    for name in ["viscosity_trend", "pairs"] {
-        let prov = layout.coarse.join(format!("{name}.provenance.json"));
+    for name in TREND_FILES {
+        let prov = layout.coarse_provenance(name);
         if !prov.exists() {
             continue;
         }
@@ -139,8 +139,7 @@ pub fn links(layout: &Layout) -> Vec<Link> {
             Ok(t) => {
                 out.push(link(
                     format!("{name}.csv sha256 = its provenance"),
-                    sha(&layout.coarse.join(format!("{name}.csv"))).as_deref()
-                        == Some(t.csv_sha256.as_str()),
+                    sha(&layout.coarse_csv(name)).as_deref() == Some(t.csv_sha256.as_str()),
                 ));
                 out.push(link(
                     format!("{name}: made from this summary.csv"),

@@ -15,6 +15,10 @@ pub const PAPER_TABLE2_NAME: &str = "reference/paper-table2.toml";
 /// writes), in the input hash, so a new report code rewrites the report once.
 pub const REPORT_FORMAT: u32 = 1;
 
+/// The compactor's trend and pairs outputs (`NAME.csv` and `NAME.provenance.json`), which
+/// summaries older than them lack.
+pub const TREND_FILES: [&str; 2] = ["viscosity_trend", "pairs"];
+
 /// The paths of one preset's outputs.
 #[derive(Debug, Clone)]
 pub struct Layout {
@@ -72,36 +76,25 @@ impl Layout {
         })
     }
 
-    pub fn curve(&self, binder: &str) -> PathBuf {
-        self.coarse.join(format!("{binder}.csv"))
+    /// `COARSE/NAME.csv`: a binder's curve, or the `summary`, or one of [`TREND_FILES`].
+    pub fn coarse_csv(&self, name: &str) -> PathBuf {
+        self.coarse.join(format!("{name}.csv"))
     }
 
-    pub fn curve_provenance(&self, binder: &str) -> PathBuf {
-        self.coarse.join(format!("{binder}.provenance.json"))
+    /// The provenance of [`Layout::coarse_csv`]`(name)`.
+    pub fn coarse_provenance(&self, name: &str) -> PathBuf {
+        self.coarse.join(format!("{name}.provenance.json"))
     }
 
     pub fn sweep_provenance(&self) -> PathBuf {
         self.fine.join("provenance.json")
     }
 
-    pub fn summary_csv(&self) -> PathBuf {
-        self.coarse.join("summary.csv")
-    }
-
-    pub fn summary_provenance(&self) -> PathBuf {
-        self.coarse.join("summary.provenance.json")
-    }
-
     /// The trend and pairs files (written by every `compactor summary` since they exist).
     pub fn trend_files(&self) -> Vec<PathBuf> {
-        ["viscosity_trend", "pairs"]
+        TREND_FILES
             .iter()
-            .flat_map(|n| {
-                [
-                    self.coarse.join(format!("{n}.csv")),
-                    self.coarse.join(format!("{n}.provenance.json")),
-                ]
-            })
+            .flat_map(|n| [self.coarse_csv(n), self.coarse_provenance(n)])
             .collect()
     }
 
@@ -115,11 +108,11 @@ impl Layout {
             self.fit.join("residuals.provenance.json"),
         ];
         for b in &self.binders {
-            files.push(self.curve(b));
-            files.push(self.curve_provenance(b));
+            files.push(self.coarse_csv(b));
+            files.push(self.coarse_provenance(b));
         }
-        files.push(self.summary_csv());
-        files.push(self.summary_provenance());
+        files.push(self.coarse_csv("summary"));
+        files.push(self.coarse_provenance("summary"));
         files.extend(self.trend_files().into_iter().filter(|p| p.exists()));
         files
     }

@@ -107,7 +107,7 @@ fn sweep_section(layout: &Layout, sweep: &Table, l: &mut Vec<String>) -> Result<
     l.push("| point | I | J | K | mu_eff | phi | steady | eta_fl (Pa s) | sigma (Pa) | E (Pa, lever) | wall s |".into());
     l.push("|---|---|---|---|---|---|---|---|---|---|---|".into());
     for i in 0..sweep.rows() {
-        let n = |c: &str, spec: &str| fmt(sweep.number(i, c), spec);
+        let n = |c: &str, spec: &str| sweep.formatted(i, c, spec);
         l.push(format!(
             "| {} | {} | {} | {} | {} +- {} | {} +- {} | {} | {} | {} | {} | {} |",
             sweep.raw(i, "point_id"),
@@ -220,13 +220,13 @@ fn figures_section(layout: &Layout, l: &mut Vec<String>) {
 }
 
 fn coarse_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
-    let summary = Table::read(&layout.summary_csv())?;
+    let summary = Table::read(&layout.coarse_csv("summary"))?;
     l.push("## 4. Coarse scale: compaction per binder".into());
     l.push(String::new());
     l.push("| binder | eta_fl (Pa s) | gyrations | slope (phi_coarse / decade) | first phi_coarse | final phi_coarse | rise | final height (m) |".into());
     l.push("|---|---|---|---|---|---|---|---|".into());
     for i in 0..summary.rows() {
-        let n = |c: &str, spec: &str| fmt(summary.number(i, c), spec);
+        let n = |c: &str, spec: &str| summary.formatted(i, c, spec);
         l.push(format!(
             "| {} | {} | {} | {} +- {} | {} | {} | {} | {} |",
             summary.raw(i, "binder"),
@@ -255,7 +255,7 @@ fn coarse_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
 /// The trend of compaction rate with eta_fl and the common-filling pairs, as `compactor
 /// summary` wrote them (nothing where a summary predates them).
 fn trend_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
-    let path = layout.coarse.join("viscosity_trend.csv");
+    let path = layout.coarse_csv("viscosity_trend");
     if !path.exists() {
         return Ok(());
     }
@@ -272,11 +272,11 @@ fn trend_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
             l.push(format!(
                 "- {}: {} +- {} per Pa s over {} binders ({} dof; {} over eta_fl {}..{} Pa s): **{}** (agrees with the paper: {})",
                 t("quantity"),
-                fmt(trend.number(i, "coefficient_per_pa_s"), ".4g"),
-                fmt(trend.number(i, "stderr_per_pa_s"), ".2g"),
+                trend.formatted(i, "coefficient_per_pa_s", ".4g"),
+                trend.formatted(i, "stderr_per_pa_s", ".2g"),
                 t("binders"),
                 t("dof"),
-                fmt(trend.number(i, "change_over_eta_fl_range"), ".4g"),
+                trend.formatted(i, "change_over_eta_fl_range", ".4g"),
                 t("eta_fl_min_pa_s"),
                 t("eta_fl_max_pa_s"),
                 t("verdict"),
@@ -287,7 +287,7 @@ fn trend_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
         }
     }
     l.push(String::new());
-    let path = layout.coarse.join("pairs.csv");
+    let path = layout.coarse_csv("pairs");
     if !path.exists() {
         return Ok(());
     }
@@ -304,7 +304,7 @@ fn trend_section(layout: &Layout, l: &mut Vec<String>) -> Result<()> {
     l.push("| binder | eta_fl (Pa s) | gyrations | d phi_coarse last | min .. max | sign changes | d slope (phi_coarse / decade) |".into());
     l.push("|---|---|---|---|---|---|---|".into());
     for i in 0..pairs.rows() {
-        let n = |c: &str, spec: &str| fmt(pairs.number(i, c), spec);
+        let n = |c: &str, spec: &str| pairs.formatted(i, c, spec);
         l.push(format!(
             "| {} | {} | {} | {} | {} .. {} | {} | {} +- {} |",
             pairs.raw(i, "binder"),
@@ -328,10 +328,10 @@ fn regime_section(layout: &Layout, l: &mut Vec<String>) -> Result<f64> {
     l.push(String::new());
     l.push("| binder | spheres | dt (s) | E / | gyration x | forced | I (measured) | overlap / d | lubrication / contact | binder share | coating Stokes | pressure (Pa) | wall s |".into());
     l.push("|---|---|---|---|---|---|---|---|---|---|---|---|---|".into());
-    let walls = run_wall_seconds(&layout.binders, |b| layout.curve(b))?;
+    let walls = run_wall_seconds(&layout.binders, |b| layout.coarse_csv(b))?;
     let mut total = 0.0;
     for (b, wall) in layout.binders.iter().zip(walls) {
-        let prov_path = layout.curve_provenance(b);
+        let prov_path = layout.coarse_provenance(b);
         if !prov_path.exists() {
             l.push(format!("| {b} | not run | | | | | | | | | | | |"));
             continue;

@@ -56,6 +56,11 @@ impl Table {
         self.text(row, column).as_deref().and_then(parse)
     }
 
+    /// The cell as a number printed with a Python format `spec`, `-` where it is none.
+    pub fn formatted(&self, row: usize, column: &str, spec: &str) -> String {
+        crate::pyformat::fmt(self.number(row, column), spec)
+    }
+
     /// The sum of a column over the rows, in row order (unparsable cells count as NaN, as
     /// Python's float() would have failed on them; here they make the sum NaN instead).
     pub fn sum(&self, column: &str) -> Result<f64> {

@@ -137,9 +137,6 @@ pub(crate) struct PairCtx<'a> {
     /// and their history is already zero ([`crate::engine::simulation::Simulation`]'s
     /// `near_contact_flags`).
     pub near_contact: &'a [u8],
-    /// The listed pairs marked 1 in `near_contact`, in list order: the contacts-only steps
-    /// walk these rows' near pairs alone instead of filtering the whole list.
-    pub near_pairs: &'a [u32],
     /// The contact law when every pair has the same one (a single material): lanes then
     /// skip the per-pair constants.
     pub uniform_law: Option<ContactLaw>,
@@ -563,31 +560,6 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
     emit: E,
 ) {
     let pairs = pl.row_start[rows.start] as usize..pl.row_start[rows.end] as usize;
-    // One length for both, so one bounds check covers a pair's history and flag.
-    let len = hist.len();
-    let mut own = OwnHistories {
-        hist,
-        maybe_hist: &mut maybe_hist[..len],
-        base,
-    };
-    if LUB && ctx.lubrication_impulse == 0.0 && !ctx.near_pairs.is_empty() {
-        // A contacts-only step of a coating applied every k steps: the near pairs of these
-        // rows, in list order (the others cannot touch: `PairCtx::near_contact`).
-        let near = ctx.near_pairs;
-        let a = near.partition_point(|&q| (q as usize) < pairs.start);
-        let b = near.partition_point(|&q| (q as usize) < pairs.end);
-        let walk = near[a..b].iter().map(|&q| {
-            let q = q as usize;
-            WalkPair {
-                i: owner[q] as usize,
-                q,
-                j: pl.partner[q] as usize,
-                shift: pl.shift[q],
-            }
-        });
-        evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
-        return;
-    }
     let (i, j, s) = (
         &owner[pairs.clone()],
         &pl.partner[pairs.clone()],
@@ -601,6 +573,13 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
             j: j as usize,
             shift: s,
         });
+    // One length for both, so one bounds check covers a pair's history and flag.
+    let len = hist.len();
+    let mut own = OwnHistories {
+        hist,
+        maybe_hist: &mut maybe_hist[..len],
+        base,
+    };
     evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
 }
 

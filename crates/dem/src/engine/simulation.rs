@@ -94,8 +94,6 @@ struct Scratch {
     /// Per listed pair, whether it can touch before the next rebuild (made when the coating
     /// acts every k > 1 steps and the list is new to it; `near_contact_flags`).
     near_contact: Vec<u8>,
-    /// The indices of the pairs marked 1 in `near_contact`, in list order.
-    near_pairs: Vec<u32>,
 }
 
 /// A particle's force and torque before any interaction: its weight if free, zero if it
@@ -258,7 +256,6 @@ impl Simulation {
         self.scratch.maybe_hist.clear();
         self.scratch.owner.clear();
         self.scratch.near_contact.clear();
-        self.scratch.near_pairs.clear();
         let m = &self.particles.material;
         let nm = self.materials.len();
         self.scratch.uniform_law = m
@@ -514,7 +511,6 @@ impl Simulation {
             lubrication: self.lubrication,
             lubrication_impulse: self.lubrication_impulse(),
             near_contact: &self.scratch.near_contact,
-            near_pairs: &self.scratch.near_pairs,
             uniform_law: self.scratch.uniform_law,
             partner_prefetch: None,
         }
@@ -539,9 +535,6 @@ impl Simulation {
             && self.scratch.near_contact.len() != self.pairs.len()
         {
             self.scratch.near_contact = self.near_contact_flags();
-            self.scratch.near_pairs = (0..self.pairs.len() as u32)
-                .filter(|&q| self.scratch.near_contact[q as usize] != 0)
-                .collect();
         }
         let mut blocks = match self.scratch.blocks.take() {
             Some(b) if b.count() == nblocks => Some(b),
