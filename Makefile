@@ -1,7 +1,7 @@
 # Two-scale asphalt compaction: build, test and benchmark targets. `make help` lists them.
 CARGO ?= cargo
 
-.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test stress stress-crash lint bench bench-beds validate validate-fit validate-detection examples build clean
+.PHONY: help pipeline pipeline-stages fine fit coarse report audit clean-pipeline test stress stress-crash lint bench bench-coated bench-beds validate validate-fit validate-detection examples build clean
 
 # The pipeline's knobs (make VAR=value): the config, its preset (quick: minutes; paper: the
 # full sweep and the 150 mm mould, hours), where results go, the binaries, how many
@@ -161,6 +161,19 @@ bench-beds: build ## The reference beds of the benchmark into target/bench-beds/
 
 bench: bench-beds ## dem vs LIGGGHTS side by side + the throughput matrix on the reference beds (~6 min, +7 once for the polydisperse beds; writes results/bench/)
 	python3 scripts/bench.py --repeats 3
+
+# The coated 150 mm gyration against the engine at BASE_COMMIT (docs/performance.md): a paper-
+# preset run of gnp_0.0 kept after its first gyration (the filling is made once: hours on 2
+# cores; resumable), written as a dem scene of 3 gyrations, timed by both builds.
+BENCH_COATED ?= target/bench-coated
+BASE_COMMIT ?= 721b658
+bench-coated: build bench-beds ## The 150 mm coated gyration and the lubricated reference bed side by side with dem at BASE_COMMIT (scripts/bench_coated.py; hours once for the filling, then ~1 h); writes results/bench/coated_150mm/
+	@# The scene is made once (delete it to make it again from the run's next gyration).
+	[ -f $(BENCH_COATED)/gnp_0.0.toml ] || { ./target/release/compactor run --preset paper --binder gnp_0.0 \
+	  --out $(BENCH_COATED)/run --stop-after-gyrations 1 && ./target/release/compactor bench-scene --preset paper \
+	  --binder gnp_0.0 --out $(BENCH_COATED)/run --gyrations 3 --scene $(BENCH_COATED)/gnp_0.0.toml; }
+	python3 scripts/bench_coated.py --scene $(BENCH_COATED)/gnp_0.0.toml --base-commit $(BASE_COMMIT) \
+	  --threads 2 --rounds 3 --every-steps 1,10 --out results/bench/coated_150mm
 
 clean: ## Remove build products (results/ are kept)
 	$(CARGO) clean

@@ -3,6 +3,7 @@
 //! converted here, at the edge.
 use crate::mix::{MixDesign, MixSummary};
 use anyhow::{bail, Context, Result};
+use dem::engine::simulation::Simulation;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -108,6 +109,25 @@ pub struct Levers {
     /// error on the ensemble is measured (docs/performance.md).
     #[serde(default = "every_step", skip_serializing_if = "is_every_step")]
     pub lubrication_every_steps: u32,
+    /// The gyrations' time step as this fraction of the contact limits (min of the Rayleigh
+    /// and Hertz limits of the smallest sphere at the mould's impact speed), in (0, 1]; the
+    /// settled specimen's lubrication limit still caps it. Unset (default): the filling's
+    /// time step (`[time] dt_safety` 0.2 of the same limits). A numerical lever: its error
+    /// on the ensemble is in docs/performance.md.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyration_dt_safety: Option<f64>,
+}
+
+impl Levers {
+    /// The gyrations' contact time step under `gyration_dt_safety` for the specimen in
+    /// `sim` at impact speed `v` (None: the lever is unset, the filling's step is kept).
+    pub fn gyration_contact_step(&self, sim: &Simulation, v: f64) -> Option<f64> {
+        let s = self.gyration_dt_safety?;
+        let lim = dem::engine::timestep::limits(&sim.particles, &sim.materials, &sim.pair_table, v);
+        // Never above the engine's hard contact limit (the Hertz limit halved for damped
+        // contacts in a packing), which a safety near 1 would pass.
+        Some((s * lim.rayleigh_s.min(lim.hertz_s)).min(lim.limit_s()))
+    }
 }
 
 fn every_step() -> u32 {
@@ -175,6 +195,7 @@ impl Default for Levers {
             lubrication_max_shear_rate_1_s: CeilingLever::default(),
             filling_binder: None,
             lubrication_every_steps: every_step(),
+            gyration_dt_safety: None,
         }
     }
 }
@@ -436,6 +457,11 @@ impl CoarseConfig {
                 l.lubrication_every_steps
             );
         }
+        if let Some(s) = l.gyration_dt_safety {
+            if !(s > 0.0 && s <= 1.0) {
+                bail!("coarse.levers.gyration_dt_safety must be in (0, 1], got {s}");
+            }
+        }
         self.mix.validate()?;
         let dmax = self.mix.sieves_m[0];
         if self.mould_diameter_m < 4.0 * dmax {
@@ -575,5 +601,44 @@ impl CoarseConfig {
             physical_coating_stokes_number: stokes_physical,
             forced: !out.is_empty(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// A config whose `[coarse.levers]` holds `levers`; `load` validates it.
+    fn with_levers(levers: &str) -> anyhow::Result<()> {
+        let text = format!(
+            "[coarse]\nclosure_file = \"x.toml\"\nmould_diameter_m = 0.04\nspecimen_mass_kg = 0.02\n[coarse.levers]\n{levers}\n{}\n[[binder]]\nname = \"b\"\neta_fl_pa_s = 0.24\n",
+            include_str!("../tests/data/small_mould_mix.toml")
+        );
+        super::load(&text, None).map(|_| ())
+    }
+
+    #[test]
+    fn the_time_stepping_levers_are_refused_outside_their_ranges_naming_the_key() {
+        with_levers("").unwrap();
+        with_levers("lubrication_every_steps = 10\ngyration_dt_safety = 0.4").unwrap();
+        for (bad, message) in [
+            (
+                "lubrication_every_steps = 0",
+                "coarse.levers.lubrication_every_steps must be an integer in 1..=100",
+            ),
+            (
+                "lubrication_every_steps = 101",
+                "coarse.levers.lubrication_every_steps must be an integer in 1..=100",
+            ),
+            (
+                "gyration_dt_safety = 0.0",
+                "coarse.levers.gyration_dt_safety must be in (0, 1]",
+            ),
+            (
+                "gyration_dt_safety = 1.5",
+                "coarse.levers.gyration_dt_safety must be in (0, 1]",
+            ),
+        ] {
+            let e = format!("{:#}", with_levers(bad).unwrap_err());
+            assert!(e.contains(message), "{bad}: {e}");
+        }
     }
 }

@@ -1,6 +1,7 @@
 //! The coarse scale (issue 6): the Superpave gyratory compactor. The `[coarse]` config and
 //! the mix design (which aggregate is simulated, the FAM coating and its closure inputs,
 //! `compactor mix`), the mould scene and the gyration runs (`compactor run`, `status`).
+pub mod bench_scene;
 pub mod closure_range;
 pub mod config;
 pub mod curve;

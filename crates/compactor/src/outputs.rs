@@ -185,7 +185,14 @@ pub fn run_all(config: &Path, opts: &RunOptions) -> Result<bool> {
             &mut report,
         )? {
             crate::run::BinderRun::Done(o) => o,
-            crate::run::BinderRun::Stopped => return Ok(false),
+            crate::run::BinderRun::Stopped => {
+                reporter.note(format!(
+                    "binder {}: stopped as asked (stop after gyrations); {} resumes it",
+                    b.name,
+                    dir.join("checkpoint.bin").display()
+                ));
+                return Ok(false);
+            }
         };
         bar.finish();
         let bytes = rows_csv(&o.rows)?;

@@ -89,10 +89,12 @@ pub fn planned_runs(
             .lubrication_max_shear_rate_1_s
             .follows_contact_step()
             && sim.lubrication.and_then(|l| l.max_shear_rate_1_s) != Some(0.0);
+        let v = crate::mould::impact_speed(&crate::mould::geometry(cfg, &mix));
+        let contact_dt = cfg.levers.gyration_contact_step(&sim, v).unwrap_or(sim.dt);
         let dt_compaction_s = if keeps_dt {
-            sim.dt
+            contact_dt
         } else {
-            SETTLED_DT_RATIO * sim.dt
+            SETTLED_DT_RATIO * contact_dt
         };
         out.push(PlannedRun {
             binder: b.name.clone(),

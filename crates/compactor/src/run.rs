@@ -155,6 +155,34 @@ fn read_checkpoint(path: &Path) -> Option<Checkpoint> {
     })
 }
 
+/// A run's state in its gyrations, from its checkpoint `path` (`OUT/BINDER/checkpoint.bin`
+/// while the run is in progress): the simulation and the gyrations done. An error names
+/// the file when there is none, it is of other inputs than `input_sha256`, or the run is
+/// still filling or ramping the load.
+pub fn gyration_state(path: &Path, input_sha256: &str) -> Result<(Simulation, usize)> {
+    let Some(c) = read_checkpoint(path) else {
+        bail!(
+            "{}: no readable checkpoint (a binder's checkpoint exists while its `compactor run` is in progress, and is removed when it finishes)",
+            path.display()
+        );
+    };
+    if c.input_sha256 != input_sha256 {
+        bail!(
+            "{}: the checkpoint was written for other inputs (input_sha256 {} there, {} for this config, preset and closure)",
+            path.display(),
+            c.input_sha256,
+            input_sha256
+        );
+    }
+    if !c.progress.ramped {
+        bail!(
+            "{}: the run is still filling or ramping the load; its gyrations have not started",
+            path.display()
+        );
+    }
+    Ok((c.sim, c.progress.rows.len()))
+}
+
 /// Record the wall time so far in `pr` and write the checkpoint (if any).
 fn save(
     ctl: &RunControl,
@@ -339,6 +367,15 @@ pub fn run_binder(
         // too stiff) the time step is lowered (the run's dt and ceilings are recorded;
         // measured: without this a 70-sphere mould diverged in the ramp).
         let v = crate::mould::impact_speed(&geom);
+        if let Some(dt) = cfg.levers.gyration_contact_step(&sim, v) {
+            if ctl.verbose {
+                eprintln!(
+                    "  {} gyration time step {dt:.3e} s (coarse.levers.gyration_dt_safety; filling: {:.3e} s)",
+                    binder.name, sim.dt
+                );
+            }
+            sim.set_dt(dt);
+        }
         if cfg
             .levers
             .lubrication_max_shear_rate_1_s

@@ -1,4 +1,4 @@
-//! `compactor mix|run|status|summary|plan`: thin command line over the library.
+//! `compactor mix|run|bench-scene|status|summary|study|plan`: thin command line over the library.
 use anyhow::Result;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -58,6 +58,26 @@ enum Cmd {
         out: PathBuf,
         #[arg(long)]
         quiet: bool,
+        /// Stop each binder after this many gyrations of this invocation, its checkpoint
+        /// kept (a later `run` resumes it; `bench-scene` reads it).
+        #[arg(long)]
+        stop_after_gyrations: Option<u32>,
+    },
+    /// A binder's run in progress in DIR (its checkpoint, past the ramp) as one `dem` scene
+    /// continued for GYRATIONS gyrations: the spheres, walls, time step and coating as they
+    /// are (docs/compactor.md); `scripts/bench_coated.py` times builds on it.
+    BenchScene {
+        #[command(flatten)]
+        input: Input,
+        #[arg(long)]
+        binder: String,
+        #[arg(long, default_value = "results/compaction")]
+        out: PathBuf,
+        #[arg(long, default_value_t = 3.0)]
+        gyrations: f64,
+        /// The scene file to write.
+        #[arg(long)]
+        scene: PathBuf,
     },
     /// Where each binder's run stands in DIR (done, in progress, not started), its pace and
     /// ETA, whether the config changed since, and the paired difference on a common filling;
@@ -129,6 +149,7 @@ fn run(cmd: Cmd) -> Result<()> {
             binder,
             out,
             quiet,
+            stop_after_gyrations,
         } => {
             let opts = compactor::record::RunOptions {
                 preset: i.preset,
@@ -136,9 +157,29 @@ fn run(cmd: Cmd) -> Result<()> {
                 binder,
                 out,
                 quiet,
+                stop_after_gyrations,
                 ..Default::default()
             };
             compactor::outputs::run_all(&i.config, &opts)?;
+        }
+        Cmd::BenchScene {
+            input: i,
+            binder,
+            out,
+            gyrations,
+            scene,
+        } => {
+            let (_, done) = compactor::bench_scene::export(
+                &i.config,
+                &i.reading(out),
+                &binder,
+                gyrations,
+                &scene,
+            )?;
+            eprintln!(
+                "{}: binder {binder} after {done} gyrations, continued for {gyrations}",
+                scene.display()
+            );
         }
         Cmd::Status { input: i, out } => {
             let st = compactor::status::status(&i.config, &i.reading(out))?;
