@@ -135,7 +135,7 @@ validate: build ## Long validation runs (shear cell: size, dry mu(I), collapse o
 	python3 scripts/error_vs_time.py $(VAL)
 	$(MAKE) validate-detection
 
-validate-fit: build ## closure-fit on the shear-cell validation sweeps (all free; K_0 held) into results/validation/fine_fit*/, then fine_report.md (~1 min)
+validate-fit: build ## closure-fit on the shear-cell validation sweeps (all free; K_0 held) into results/validation/fine_fit*/, then fine_report.md and plateau_cut/ (~1 min)
 	@# The fits are a record, not a gate: a refusal (e.g. Eq. 8 not identifiable) is written into show.txt.
 	@# fine_fit: every parameter free; fine_fit_k0held: K_0 held at Table 2's 0.25, as the pipeline's [fit].
 	for fit in "fine_fit" "fine_fit_k0held --k-0-held 0.25"; do set -- $$fit; d=$(VAL)/$$1; shift; mkdir -p $$d; \
@@ -143,6 +143,8 @@ validate-fit: build ## closure-fit on the shear-cell validation sweeps (all free
 	    --bootstrap 200 "$$@" > $$d/show.txt.part 2>&1; echo "closure-fit exit status: $$?" >> $$d/show.txt.part; \
 	  mv $$d/show.txt.part $$d/show.txt; done
 	python3 scripts/fine_validation_report.py $(VAL)
+	@# What the default sweep loses without its costliest quasi-static points (results/validation/plateau_cut/).
+	python3 scripts/plateau_cut.py
 
 validate-detection: build ## The coarse scale's detection study (validation/detection.toml: pressure, speed-up and binder contrasts on common fillings, 8 seeds, 100 gyrations) into results/validation/detection/ (about 3.5 h on 2 cores; resumable)
 	./target/release/compactor study --config validation/detection.toml --out $(VAL)/detection --jobs $(JOBS)
