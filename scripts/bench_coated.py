@@ -21,7 +21,7 @@ change the work per step):
 - `wall_h_max_m`: its walls reach h_max;
 - `lubrication_every_steps`: it evaluates the coating on every step.
 
-    scripts/bench_coated.py --scene target/bench-coated/gnp_0.0.toml --threads 2 \\
+    scripts/bench_coated.py --scene target/bench-coated/gnp_0.0.toml --threads 2 --dt-factors 1,2 \\
         --every-steps 1,10 --rounds 3 --out results/bench/coated_150mm
 
 writes runs.csv, summary.md and provenance.json in --out.
@@ -71,23 +71,32 @@ def base_scene(text):
     return re.sub(r"^(wall_h_max_m|lubrication_every_steps) = .*\n", "", text, flags=re.M)
 
 
-def new_scene(text, every):
-    """The scene with the coating's time stepping set to EVERY steps."""
+def new_scene(text, every, dt_factor):
+    """The scene with the coating's time stepping set to EVERY steps and the time step
+    times DT_FACTOR (`coarse.levers.gyration_dt_safety` / 0.2 does this in the compactor)."""
     text = re.sub(r"^lubrication_every_steps = .*\n", "", text, flags=re.M)
+    if dt_factor != 1:
+        text = re.sub(r"^dt_s = (\S+)$", lambda v: f"dt_s = {float(v.group(1)) * dt_factor!r}",
+                      text, count=1, flags=re.M)
     if every == 1:
         return text
     return text.replace("[fluid]\n", f"[fluid]\nlubrication_every_steps = {every}\n", 1)
 
 
+def gyrations_of(text):
+    """The scene's length in gyrations: compactor bench-scene writes energy.csv once a
+    gyration, so a gyration is interval_steps x dt_s of the scene as written."""
+    get = lambda key: re.search(rf"^{key} = (\S+)$", text, re.M).group(1)  # noqa: E731
+    return float(get("duration_s")) / (int(get("interval_steps")) * float(get("dt_s")))
+
+
 def run_scene(dem, scene, threads, work):
-    """`dem run` of SCENE in a fresh folder: (wall s, steps, gyrations, state checksum)."""
+    """`dem run` of SCENE in a fresh folder: (wall s, steps, state checksum)."""
     out = tempfile.mkdtemp(dir=work)
     got = subprocess.run([dem, "--threads", str(threads), "run", scene, "--out", out],
                          check=True, capture_output=True, text=True).stdout
     d = json.loads(got.strip().splitlines()[-1])
-    # The scene writes energy.csv once a gyration (compactor bench-scene).
-    interval = int(re.search(r"^interval_steps = (\d+)$", open(scene).read(), re.M).group(1))
-    return d["wall_s"], d["steps"], d["steps"] / interval, d["state_checksum"]
+    return d["wall_s"], d["steps"], d["state_checksum"]
 
 
 def run_bed(dem, threads, every, eta, steps):
@@ -107,6 +116,8 @@ def main():
     ap.add_argument("--new-dem", default=DEM)
     ap.add_argument("--every-steps", default="1,10",
                     help="this build's lubrication_every_steps values, comma-separated")
+    ap.add_argument("--dt-factors", default="1",
+                    help="this build's time step factors, comma-separated (each with each k)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--bed", choices=["auto", "yes", "no"], default="auto",
@@ -121,6 +132,12 @@ def main():
         raise SystemExit("error: --every-steps takes comma-separated integers in 1..=100")
     if not everies or min(everies) < 1 or max(everies) > 100:
         raise SystemExit("error: --every-steps takes comma-separated integers in 1..=100")
+    try:
+        factors = [float(x) for x in a.dt_factors.split(",")]
+    except ValueError:
+        raise SystemExit("error: --dt-factors takes comma-separated numbers > 0")
+    if not factors or min(factors) <= 0:
+        raise SystemExit("error: --dt-factors takes comma-separated numbers > 0")
     if a.rounds < 1 or a.threads < 1:
         raise SystemExit("error: --rounds and --threads must be >= 1")
     bed = a.bed == "yes" or (a.bed == "auto" and os.path.exists(os.path.join(BENCH_DIR, BED)))
@@ -129,38 +146,43 @@ def main():
     base = a.base_dem or base_dem(a.base_commit)
     os.makedirs(a.out, exist_ok=True)
     work = tempfile.mkdtemp(prefix="bench_coated_")
-    scenes = {}
+    label = lambda k, f: f"k{k}" if f == 1 else f"k{k}_dt{f:g}"  # noqa: E731
+    variants = [("base", base, None)] + [(label(k, f), a.new_dem, k) for f in factors
+                                         for k in everies]
+    scenes, gyrations = {}, None
     if a.scene:
         text = open(a.scene).read()
+        gyrations = gyrations_of(text)
         scenes["base"] = os.path.join(work, "base.toml")
         write_atomic(scenes["base"], base_scene(text))
-        for k in everies:
-            scenes[f"k{k}"] = os.path.join(work, f"k{k}.toml")
-            write_atomic(scenes[f"k{k}"], new_scene(text, k))
-    variants = [("base", base, None)] + [(f"k{k}", a.new_dem, k) for k in everies]
+        for f in factors:
+            for k in everies:
+                scenes[label(k, f)] = os.path.join(work, f"{label(k, f)}.toml")
+                write_atomic(scenes[label(k, f)], new_scene(text, k, f))
     rows = []
     for r in range(1, a.rounds + 1):
-        for label, dem, every in variants:
+        for name, dem, every in variants:
             if a.scene:
-                wall, steps, gyr, checksum = run_scene(dem, scenes[label], a.threads, work)
-                rows.append({"round": r, "case": "scene", "variant": label, "threads": a.threads,
-                             "steps": steps, "gyrations": gyr, "wall_s": wall,
+                wall, steps, checksum = run_scene(dem, scenes[name], a.threads, work)
+                rows.append({"round": r, "case": "scene", "variant": name, "threads": a.threads,
+                             "steps": steps, "gyrations": gyrations, "wall_s": wall,
                              "state_checksum": checksum})
-                print(f"round {r} scene {label}: {wall / gyr:.2f} s per gyration", flush=True)
-            if bed:
+                print(f"round {r} scene {name}: {wall / gyrations:.2f} s per gyration",
+                      flush=True)
+            if bed and (name == "base" or name == label(every, 1)):
                 wall, steps, checksum = run_bed(dem, a.threads, every, a.bed_eta, a.bed_steps)
-                rows.append({"round": r, "case": "bed", "variant": label, "threads": a.threads,
+                rows.append({"round": r, "case": "bed", "variant": name, "threads": a.threads,
                              "steps": steps, "gyrations": "", "wall_s": wall,
                              "state_checksum": checksum})
-                print(f"round {r} bed {label}: {wall:.2f} s", flush=True)
+                print(f"round {r} bed {name}: {wall:.2f} s", flush=True)
     fields = list(rows[0])
     write_atomic(os.path.join(a.out, "runs.csv"), "\n".join(
         [",".join(fields)] + [",".join(str(x[f]) for f in fields) for x in rows]) + "\n")
 
-    def per_round(case, label):
+    def per_round(case, name):
         unit = (lambda x: x["wall_s"] / x["gyrations"]) if case == "scene" else (
             lambda x: x["wall_s"])
-        return [unit(x) for x in rows if (x["case"], x["variant"]) == (case, label)]
+        return [unit(x) for x in rows if (x["case"], x["variant"]) == (case, name)]
 
     md = [f"Base: `dem` at {a.base_commit}; new: `dem` at {code_version()}; {a.threads} "
           f"thread(s); {a.rounds} rounds, interleaved.", "",
@@ -169,10 +191,12 @@ def main():
     for case in (["scene"] if a.scene else []) + (["bed"] if bed else []):
         unit = "per gyration" if case == "scene" else f"{a.bed_steps} steps"
         b = per_round(case, "base")
-        for label, _, _ in variants:
-            v = per_round(case, label)
+        for name, _, _ in variants:
+            v = per_round(case, name)
+            if not v:
+                continue
             ratios = [x / y for x, y in zip(b, v)]
-            md.append(f"| {case} ({unit}) | {label} | {statistics.median(v):.3f} | "
+            md.append(f"| {case} ({unit}) | {name} | {statistics.median(v):.3f} | "
                       f"**{statistics.median(ratios):.2f}x** | "
                       f"{', '.join(f'{x:.2f}' for x in ratios)} |")
     write_atomic(os.path.join(a.out, "summary.md"), "\n".join(md) + "\n")
@@ -180,7 +204,7 @@ def main():
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
             "base_commit": a.base_commit, "base_sha256": sha256(base),
             "new_sha256": sha256(a.new_dem), "threads": a.threads, "rounds": a.rounds,
-            "every_steps": everies,
+            "every_steps": everies, "dt_factors": factors,
             "scene_sha256": sha256(a.scene) if a.scene else None,
             "bed_sha256": sha256(os.path.join(BENCH_DIR, BED)) if bed else None,
             "bed_eta_pa_s": a.bed_eta if bed else None, "cpu": cpu_model("unknown")}
