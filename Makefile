@@ -175,7 +175,7 @@ bench-coated: build bench-beds ## The 150 mm coated gyration and the lubricated 
 	  --out $(BENCH_COATED)/run --stop-after-gyrations 1 && ./target/release/compactor bench-scene --preset paper \
 	  --binder gnp_0.0 --out $(BENCH_COATED)/run --gyrations 3 --scene $(BENCH_COATED)/gnp_0.0.toml; }
 	python3 scripts/bench_coated.py --scene $(BENCH_COATED)/gnp_0.0.toml --base-commit $(BASE_COMMIT) \
-	  --threads 2 --rounds 3 --every-steps 1,10 --dt-factors 1,2 --out results/bench/coated_150mm
+	  --threads 2 --rounds 3 --variants 1:1,10:1,1:2,4:2 --out results/bench/coated_150mm
 
 clean: ## Remove build products (results/ are kept)
 	$(CARGO) clean

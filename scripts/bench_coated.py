@@ -5,9 +5,9 @@ Two parts, each a set of runs interleaved round by round (the machines are share
 noisy: every comparison is a median of ratios made in this one script):
 
 1. a gyration scene written by `compactor bench-scene` (a binder's run continued from its
-   checkpoint: docs/compactor.md), run by `dem run` of this build at each
-   --every-steps value (the coating's multiple time stepping) and by `dem run` of the base
-   commit, for the scene's gyrations each;
+   checkpoint: docs/compactor.md), run by `dem run` of the base commit and of this build in
+   each --variants K:F (the coating every K steps, at F times the scene's time step), for
+   the scene's gyrations each;
 2. with --bed (default when the reference bed exists, `make bench-beds`): `dem bench
    --lubrication-pa-s ETA` on the reference bed, the same variants.
 
@@ -21,8 +21,8 @@ change the work per step):
 - `wall_h_max_m`: its walls reach h_max;
 - `lubrication_every_steps`: it evaluates the coating on every step.
 
-    scripts/bench_coated.py --scene target/bench-coated/gnp_0.0.toml --threads 2 --dt-factors 1,2 \\
-        --every-steps 1,10 --rounds 3 --out results/bench/coated_150mm
+    scripts/bench_coated.py --scene target/bench-coated/gnp_0.0.toml --threads 2 \\
+        --variants 1:1,10:1,1:2,4:2 --rounds 3 --out results/bench/coated_150mm
 
 writes runs.csv, summary.md and provenance.json in --out.
 """
@@ -114,10 +114,9 @@ def main():
     ap.add_argument("--base-commit", default="721b658")
     ap.add_argument("--base-dem", help="the base commit's dem binary (default: built)")
     ap.add_argument("--new-dem", default=DEM)
-    ap.add_argument("--every-steps", default="1,10",
-                    help="this build's lubrication_every_steps values, comma-separated")
-    ap.add_argument("--dt-factors", default="1",
-                    help="this build's time step factors, comma-separated (each with each k)")
+    ap.add_argument("--variants", default="1:1,10:1",
+                    help="this build's runs as K:F, comma-separated: the coating every K steps "
+                         "(1..=100) at F times the scene's time step")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--bed", choices=["auto", "yes", "no"], default="auto",
@@ -127,17 +126,11 @@ def main():
     ap.add_argument("--out", required=True)
     a = ap.parse_args()
     try:
-        everies = [int(x) for x in a.every_steps.split(",")]
+        pairs = [(int(k), float(f)) for k, f in (v.split(":") for v in a.variants.split(","))]
     except ValueError:
-        raise SystemExit("error: --every-steps takes comma-separated integers in 1..=100")
-    if not everies or min(everies) < 1 or max(everies) > 100:
-        raise SystemExit("error: --every-steps takes comma-separated integers in 1..=100")
-    try:
-        factors = [float(x) for x in a.dt_factors.split(",")]
-    except ValueError:
-        raise SystemExit("error: --dt-factors takes comma-separated numbers > 0")
-    if not factors or min(factors) <= 0:
-        raise SystemExit("error: --dt-factors takes comma-separated numbers > 0")
+        raise SystemExit("error: --variants takes K:F pairs, e.g. 1:1,10:1,4:2")
+    if not all(1 <= k <= 100 and f > 0 for k, f in pairs):
+        raise SystemExit("error: --variants: K must be in 1..=100 and F > 0")
     if a.rounds < 1 or a.threads < 1:
         raise SystemExit("error: --rounds and --threads must be >= 1")
     bed = a.bed == "yes" or (a.bed == "auto" and os.path.exists(os.path.join(BENCH_DIR, BED)))
@@ -147,18 +140,16 @@ def main():
     os.makedirs(a.out, exist_ok=True)
     work = tempfile.mkdtemp(prefix="bench_coated_")
     label = lambda k, f: f"k{k}" if f == 1 else f"k{k}_dt{f:g}"  # noqa: E731
-    variants = [("base", base, None)] + [(label(k, f), a.new_dem, k) for f in factors
-                                         for k in everies]
+    variants = [("base", base, None)] + [(label(k, f), a.new_dem, k) for k, f in pairs]
     scenes, gyrations = {}, None
     if a.scene:
         text = open(a.scene).read()
         gyrations = gyrations_of(text)
         scenes["base"] = os.path.join(work, "base.toml")
         write_atomic(scenes["base"], base_scene(text))
-        for f in factors:
-            for k in everies:
-                scenes[label(k, f)] = os.path.join(work, f"{label(k, f)}.toml")
-                write_atomic(scenes[label(k, f)], new_scene(text, k, f))
+        for k, f in pairs:
+            scenes[label(k, f)] = os.path.join(work, f"{label(k, f)}.toml")
+            write_atomic(scenes[label(k, f)], new_scene(text, k, f))
     rows = []
     for r in range(1, a.rounds + 1):
         for name, dem, every in variants:
@@ -204,7 +195,7 @@ def main():
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(),
             "base_commit": a.base_commit, "base_sha256": sha256(base),
             "new_sha256": sha256(a.new_dem), "threads": a.threads, "rounds": a.rounds,
-            "every_steps": everies, "dt_factors": factors,
+            "variants": [{"lubrication_every_steps": k, "dt_factor": f} for k, f in pairs],
             "scene_sha256": sha256(a.scene) if a.scene else None,
             "bed_sha256": sha256(os.path.join(BENCH_DIR, BED)) if bed else None,
             "bed_eta_pa_s": a.bed_eta if bed else None, "cpu": cpu_model("unknown")}

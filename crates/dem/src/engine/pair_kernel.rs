@@ -548,7 +548,11 @@ fn prefetch_address(address: usize) {
 /// Evaluate the rows `rows` in list order and advance their histories. `owner[q]` is the
 /// particle whose row holds pair q.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairLoad)>(
+pub(crate) fn evaluate_rows<
+    const LUB: bool,
+    const COAT: bool,
+    E: FnMut(usize, usize, usize, PairLoad),
+>(
     ctx: &PairCtx,
     pl: &PairList,
     owner: &[u32],
@@ -580,7 +584,7 @@ pub(crate) fn evaluate_rows<const LUB: bool, E: FnMut(usize, usize, usize, PairL
         maybe_hist: &mut maybe_hist[..len],
         base,
     };
-    evaluate_walk::<LUB, _, _>(ctx, pl, walk, &mut own, lanes, emit);
+    evaluate_walk::<LUB, COAT, _, _>(ctx, pl, walk, &mut own, lanes, emit);
 }
 
 /// One pair as the walk meets it: list index q, its row's particle i, partner j and the
@@ -598,6 +602,7 @@ pub(crate) struct WalkPair {
 #[inline(never)]
 pub(crate) fn evaluate_walk<
     const LUB: bool,
+    const COAT: bool,
     H: Histories,
     E: FnMut(usize, usize, usize, PairLoad),
 >(
@@ -638,9 +643,11 @@ pub(crate) fn evaluate_walk<
     // The lane counts live in locals: in the lanes they were reloaded after every
     // history write (which the compiler cannot tell apart from them).
     let (mut nc, mut nl) = (0usize, 0usize);
-    // A lubricated list on a step where the coating does not act (multiple time stepping):
-    // the walk stays the lubricated one (branch on contact), the lubrication lanes stay empty.
-    let coating_acts = LUB && ctx.lubrication_impulse != 0.0;
+    // COAT: the coating acts on this step (`lubrication_impulse` not 0). A lubricated list on
+    // a step where it does not (multiple time stepping): the walk stays the lubricated one
+    // (branch on contact), the lubrication lanes stay empty.
+    debug_assert!(!LUB || COAT == (ctx.lubrication_impulse != 0.0));
+    let coating_acts = LUB && COAT;
     // Contacts only: the pairs that cannot touch before the next rebuild are skipped.
     let skip_far = LUB && !coating_acts && !ctx.near_contact.is_empty();
     for WalkPair { i, q, j, shift } in walk {
@@ -687,12 +694,12 @@ pub(crate) fn evaluate_walk<
         };
         if full {
             (contact.pairs.len, lub.pairs.len) = (nc, nl);
-            flush::<LUB, H, E>(ctx, coating_acts, contact, lub, hist, &mut emit);
+            flush::<LUB, COAT, H, E>(ctx, contact, lub, hist, &mut emit);
             (nc, nl) = (0, 0);
         }
     }
     (contact.pairs.len, lub.pairs.len) = (nc, nl);
-    flush::<LUB, H, E>(ctx, coating_acts, contact, lub, hist, &mut emit);
+    flush::<LUB, COAT, H, E>(ctx, contact, lub, hist, &mut emit);
 }
 
 /// A block's lanes (~30 KiB), made once per thread's block and handed to every walk: small
@@ -715,9 +722,13 @@ impl std::fmt::Debug for KernelLanes {
     }
 }
 
-fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>(
+fn flush<
+    const LUB: bool,
+    const COAT: bool,
+    H: Histories,
+    E: FnMut(usize, usize, usize, PairLoad),
+>(
     ctx: &PairCtx,
-    coating_acts: bool,
     contact: &mut ContactLanes,
     lub: &mut LubricationLanes,
     hist: &mut H,
@@ -729,7 +740,7 @@ fn flush<const LUB: bool, H: Histories, E: FnMut(usize, usize, usize, PairLoad)>
     for k in 0..c.pairs.len {
         hist.store(c.pairs.q[k] as usize, get3(&c.hist, k));
     }
-    if coating_acts {
+    if LUB && COAT {
         lub.pairs.gather(ctx);
         with_widest_vectors(lub, ctx.lubrication.unwrap());
         let l = &*lub;

@@ -479,10 +479,16 @@ impl Simulation {
 
     /// Add pair, wall and body forces to forces already reset to gravity.
     fn accumulate_forces(&mut self, dt_hist: f64) {
-        if self.lubrication.is_some() {
-            self.pair_forces::<true>(dt_hist);
-        } else {
-            self.pair_forces::<false>(dt_hist);
+        // Three walks compiled apart, so that each is the loop it needs: dry, lubricated
+        // with the coating acting, and lubricated on a contacts-only step (multiple time
+        // stepping: the coating's branch tested in the loop cost a few % at k = 1).
+        match (
+            self.lubrication.is_some(),
+            self.lubrication_impulse() != 0.0,
+        ) {
+            (true, true) => self.pair_forces::<true, true>(dt_hist),
+            (true, false) => self.pair_forces::<true, false>(dt_hist),
+            (false, _) => self.pair_forces::<false, false>(dt_hist),
         }
         self.wall_forces(dt_hist);
         for grp in &mut self.groups {
@@ -519,7 +525,7 @@ impl Simulation {
     /// Pair forces and torques, and the histories advanced: a scatter in list order on one
     /// thread, particle blocks on several (`block_assembly`: bit-identical to one thread).
     #[inline(never)]
-    fn pair_forces<const LUB: bool>(&mut self, dt: f64) {
+    fn pair_forces<const LUB: bool, const COAT: bool>(&mut self, dt: f64) {
         let n = self.particles.len();
         // Blocks of fewer particles would be mostly cross pairs (each evaluated twice).
         let nblocks = rayon::current_num_threads().min(n / 128).max(1);
@@ -547,7 +553,7 @@ impl Simulation {
             ..self.pair_ctx(dt)
         };
         if let Some(blocks) = &mut blocks {
-            blocks.assemble::<LUB>(
+            blocks.assemble::<LUB, COAT>(
                 &ctx,
                 &self.pairs,
                 &owner,
@@ -560,7 +566,7 @@ impl Simulation {
         } else {
             // Cut to one length: one bounds check per sphere covers its force and torque.
             let (force, torque) = (&mut force[..n], &mut torque[..n]);
-            evaluate_rows::<LUB, _>(
+            evaluate_rows::<LUB, COAT, _>(
                 &ctx,
                 &self.pairs,
                 &owner,

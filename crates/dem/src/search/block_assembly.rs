@@ -100,7 +100,7 @@ impl Blocks {
     /// Add every listed pair's force and torque (`force`, `torque` hold the rest already)
     /// and advance the histories, as [`evaluate_rows`] over all rows on one thread would.
     #[allow(clippy::too_many_arguments)]
-    pub fn assemble<const LUB: bool>(
+    pub fn assemble<const LUB: bool, const COAT: bool>(
         &mut self,
         ctx: &PairCtx,
         pl: &PairList,
@@ -135,7 +135,7 @@ impl Blocks {
                             shift: pl.shift[q as usize],
                         });
                         let mut h = ReadHistories(read);
-                        evaluate_walk::<LUB, _, _>(
+                        evaluate_walk::<LUB, COAT, _, _>(
                             ctx,
                             pl,
                             walk,
@@ -175,7 +175,7 @@ impl Blocks {
                 for r in shares().flat_map(|s| &s[..s.partition_point(|r| r.q < first_own)]) {
                     react(fb, tb, r.j as usize, r.force, r.torque_j);
                 }
-                evaluate_rows::<LUB, _>(
+                evaluate_rows::<LUB, COAT, _>(
                     ctx,
                     pl,
                     owner,
