@@ -5,26 +5,17 @@
 //! scene's t = 0 as at the run's time (within 1e-12 m and 1e-12 rad: the phase is moved by
 //! rate x t, one rounding), the same time step, coating law and coating time stepping.
 use dem::geometry::walls::Shape;
-use std::path::Path;
 
-fn config(closure: &Path) -> String {
-    format!(
-        r#"
-[coarse]
-closure_file = "{}"
-mould_diameter_m = 0.04
-specimen_mass_kg = 0.02
-settle_energy_fraction = 1.0e-3
-gyrations = 2
+mod common;
+
+fn config() -> String {
+    common::small_mould_config(
+        r#"gyrations = 2
 snapshot_every_gyrations = 0
-levers = {{ lubrication_every_steps = 3 }}
-{mix}
-[[binder]]
+levers = { lubrication_every_steps = 3 }"#,
+        r#"[[binder]]
 name = "b240"
-eta_fl_pa_s = 0.24
-"#,
-        closure.display(),
-        mix = include_str!("data/small_mould_mix.toml")
+eta_fl_pa_s = 0.24"#,
     )
 }
 
@@ -37,10 +28,9 @@ fn reference_point(shape: &Shape) -> dem::Vec3 {
 
 #[test]
 fn an_exported_run_builds_to_the_same_state() {
-    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("pipeline.toml");
-    std::fs::write(&cfg, config(&closure)).unwrap();
+    std::fs::write(&cfg, config()).unwrap();
     let out = tmp.path().join("compaction");
     let opts = compactor::record::RunOptions {
         out: out.clone(),

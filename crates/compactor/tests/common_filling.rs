@@ -7,32 +7,23 @@
 //! no binder is refused, naming the field and the binders.
 use std::path::Path;
 
-fn config(closure: &Path) -> String {
-    format!(
-        r#"
-[coarse]
-closure_file = "{}"
-mould_diameter_m = 0.04
-specimen_mass_kg = 0.02
-# Settled at 10x the default threshold: the physical-time filling creeps for long.
-settle_energy_fraction = 1.0e-3
-gyrations = 1
-snapshot_every_gyrations = 0
-{mix}
-[coarse.preset.common]
-levers = {{ filling_binder = "b240" }}
+mod common;
+
+fn config() -> String {
+    common::small_mould_config(
+        r#"gyrations = 1
+snapshot_every_gyrations = 0"#,
+        r#"[coarse.preset.common]
+levers = { filling_binder = "b240" }
 [coarse.preset.typo]
-levers = {{ filling_binder = "b999" }}
+levers = { filling_binder = "b999" }
 # Ten times Table 3's heaviest binder, so that its coating's viscosities differ clearly.
 [[binder]]
 name = "b240"
 eta_fl_pa_s = 0.24
 [[binder]]
 name = "b3300"
-eta_fl_pa_s = 3.3
-"#,
-        closure.display(),
-        mix = include_str!("data/small_mould_mix.toml")
+eta_fl_pa_s = 3.3"#,
     )
 }
 
@@ -68,10 +59,9 @@ fn provenance(dir: &Path, binder: &str) -> serde_json::Value {
 
 #[test]
 fn every_binder_compacts_the_filling_binders_specimen() {
-    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("pipeline.toml");
-    std::fs::write(&cfg, config(&closure)).unwrap();
+    std::fs::write(&cfg, config()).unwrap();
     let own = tmp.path().join("own");
     let common = tmp.path().join("common");
     assert!(compactor::outputs::run_all(&cfg, &opts(&own, None)).unwrap());

@@ -6,33 +6,23 @@
 //! `partial.csv` meanwhile, which `compactor status` reads).
 use std::path::Path;
 
-fn config(closure: &Path) -> String {
-    format!(
-        r#"
-[coarse]
-closure_file = "{}"
-mould_diameter_m = 0.04
-specimen_mass_kg = 0.02
-# Settled at 10x the default threshold: the physical-time filling creeps for long.
-settle_energy_fraction = 1.0e-3
-gyrations = 3
-snapshot_every_gyrations = 2
-{mix}
-[[binder]]
+mod common;
+
+fn config() -> String {
+    common::small_mould_config(
+        r#"gyrations = 3
+snapshot_every_gyrations = 2"#,
+        r#"[[binder]]
 name = "b240"
-eta_fl_pa_s = 0.24
-"#,
-        closure.display(),
-        mix = include_str!("data/small_mould_mix.toml")
+eta_fl_pa_s = 0.24"#,
     )
 }
 
 #[test]
 fn small_mould_compacts_under_its_pressure() {
-    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("pipeline.toml");
-    std::fs::write(&cfg, config(&closure)).unwrap();
+    std::fs::write(&cfg, config()).unwrap();
     let out = tmp.path().join("compaction");
     let opts = |out: &Path, stop: Option<u32>| compactor::record::RunOptions {
         out: out.to_path_buf(),
@@ -224,11 +214,7 @@ fn small_mould_compacts_under_its_pressure() {
     );
     // With 4 gyrations the inputs differ: the rows are reported as from another config.
     let four = tmp.path().join("four.toml");
-    std::fs::write(
-        &four,
-        config(&closure).replace("gyrations = 3", "gyrations = 4"),
-    )
-    .unwrap();
+    std::fs::write(&four, config().replace("gyrations = 3", "gyrations = 4")).unwrap();
     let st = compactor::status::status(&four, &opts(&out2, None)).unwrap();
     assert_eq!(st.binders[0].current, Some(false));
     assert!(compactor::status::table(&st).contains("CHANGED"));

@@ -2,23 +2,16 @@
 //! arm runs for every seed, the arms of a seed compact that seed's one filling (one file per
 //! seed, read by the second arm), the contrast is the seed-by-seed difference, and a second
 //! study run simulates nothing and rewrites no curve.
-use std::path::Path;
 
-fn config(closure: &Path) -> String {
-    format!(
-        r#"
-[coarse]
-closure_file = "{}"
-mould_diameter_m = 0.04
-specimen_mass_kg = 0.02
-# Settled at 10x the default threshold: the physical-time filling creeps for long.
-settle_energy_fraction = 1.0e-3
-gyrations = 2
-snapshot_every_gyrations = 0
-{mix}
-[coarse.preset.heavy]
+mod common;
+
+fn config() -> String {
+    common::small_mould_config(
+        r#"gyrations = 2
+snapshot_every_gyrations = 0"#,
+        r#"[coarse.preset.heavy]
 pressure_pa = 1.2e6
-levers = {{ force = true }}
+levers = { force = true }
 [[binder]]
 name = "b240"
 eta_fl_pa_s = 0.24
@@ -35,19 +28,15 @@ binder = "b240"
 [[study.contrast]]
 name = "heavy - base"
 arm = "heavy"
-reference = "base"
-"#,
-        closure.display(),
-        mix = include_str!("data/small_mould_mix.toml")
+reference = "base""#,
     )
 }
 
 #[test]
 fn a_paired_study_shares_each_seeds_filling() {
-    let closure = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../reference/paper-table2.toml");
     let tmp = tempfile::tempdir().unwrap();
     let cfg = tmp.path().join("study.toml");
-    std::fs::write(&cfg, config(&closure)).unwrap();
+    std::fs::write(&cfg, config()).unwrap();
     let out = tmp.path().join("study");
     compactor::study::run(&cfg, &out, 2).unwrap();
     let fillings = std::fs::read_dir(out.join("fillings")).unwrap().count();
