@@ -156,11 +156,11 @@ fn every_bad_input_gives_its_documented_error() {
             fine(&set(&pipeline, "fine.target", toml::Value::Array(vec![]))),
             "the sweep is empty: give [[fine.point]] or [[fine.target]] entries",
         ),
-        ("fine: truncated file", fine(&half(&pipeline)), r#"pipeline config is not valid TOML: TOML parse error at line 179, column 59
+        ("fine: truncated file", fine(&half(&pipeline)), r#"pipeline config is not valid TOML: TOML parse error at line 172, column 11
     |
-179 |     { id = "q_r1_km3", inertial_number = 0.0311588, viscou
-    |                                                           ^
-unclosed inline table, expected `}`
+172 | target = [
+    |           ^
+unclosed array, expected `]`
 "#),
         (
             "coarse: zero pressure",
