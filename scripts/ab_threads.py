@@ -25,7 +25,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 # One command line, hashing, atomic write and provenance with bench.py.
 from bench import (  # noqa: E402
-    BENCH_DIR, code_version, cpu_model, dem_command, sha256, write_atomic)
+    BENCH_DIR, code_version, cpu_model, dem_command, sha256, write_atomic, write_rows)
 
 BED = "reference_20000.txt"
 WARMUP = 50
@@ -46,13 +46,6 @@ def run(binary, threads, tiles, steps):
     out = subprocess.run(command(binary, threads, tiles, steps), check=True,
                          capture_output=True, text=True).stdout
     return json.loads(out)
-
-
-def write_rows(path, rows):
-    """A list of dicts as CSV (columns in the first row's key order), atomically."""
-    fields = list(rows[0])
-    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
-    write_atomic(path, "\n".join(lines) + "\n")
 
 
 def contention(binary, rounds, out, scenes):

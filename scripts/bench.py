@@ -72,6 +72,13 @@ def write_atomic(path, text):
     os.replace(tmp, path)
 
 
+def write_rows(path, rows):
+    """A list of dicts as CSV (columns in the first row's key order), atomically."""
+    fields = list(rows[0])
+    lines = [",".join(fields)] + [",".join(str(x[k]) for k in fields) for x in rows]
+    write_atomic(path, "\n".join(lines) + "\n")
+
+
 def write_csv_atomic(name, rows):
     """results/bench/NAME from a list of dicts (columns in the first row's key order)."""
     path = os.path.join(OUT, name)

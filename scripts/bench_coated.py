@@ -37,7 +37,8 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench import BENCH_DIR, HERE, code_version, cpu_model, sha256, write_atomic  # noqa: E402
+from bench import (  # noqa: E402
+    BENCH_DIR, HERE, code_version, cpu_model, sha256, write_atomic, write_rows)
 
 DEM = os.path.join(HERE, "target", "release", "dem")
 BED = "reference_20000.txt"
@@ -139,20 +140,21 @@ def main():
     base = a.base_dem or base_dem(a.base_commit)
     os.makedirs(a.out, exist_ok=True)
     work = tempfile.mkdtemp(prefix="bench_coated_")
-    label = lambda k, f: f"k{k}" if f == 1 else f"k{k}_dt{f:g}"  # noqa: E731
-    variants = [("base", base, None)] + [(label(k, f), a.new_dem, k) for k, f in pairs]
+    # (name, binary, k, dt factor); the base engine takes neither lever.
+    variants = [("base", base, None, 1)] + [
+        (f"k{k}" if f == 1 else f"k{k}_dt{f:g}", a.new_dem, k, f) for k, f in pairs]
     scenes, gyrations = {}, None
     if a.scene:
         text = open(a.scene).read()
         gyrations = gyrations_of(text)
         scenes["base"] = os.path.join(work, "base.toml")
         write_atomic(scenes["base"], base_scene(text))
-        for k, f in pairs:
-            scenes[label(k, f)] = os.path.join(work, f"{label(k, f)}.toml")
-            write_atomic(scenes[label(k, f)], new_scene(text, k, f))
+        for name, _, k, f in variants[1:]:
+            scenes[name] = os.path.join(work, f"{name}.toml")
+            write_atomic(scenes[name], new_scene(text, k, f))
     rows = []
     for r in range(1, a.rounds + 1):
-        for name, dem, every in variants:
+        for name, dem, every, factor in variants:
             if a.scene:
                 wall, steps, checksum = run_scene(dem, scenes[name], a.threads, work)
                 rows.append({"round": r, "case": "scene", "variant": name, "threads": a.threads,
@@ -160,15 +162,14 @@ def main():
                              "state_checksum": checksum})
                 print(f"round {r} scene {name}: {wall / gyrations:.2f} s per gyration",
                       flush=True)
-            if bed and (name == "base" or name == label(every, 1)):
+            # The bed has its own time step: only the variants at the scene's step run it.
+            if bed and factor == 1:
                 wall, steps, checksum = run_bed(dem, a.threads, every, a.bed_eta, a.bed_steps)
                 rows.append({"round": r, "case": "bed", "variant": name, "threads": a.threads,
                              "steps": steps, "gyrations": "", "wall_s": wall,
                              "state_checksum": checksum})
                 print(f"round {r} bed {name}: {wall:.2f} s", flush=True)
-    fields = list(rows[0])
-    write_atomic(os.path.join(a.out, "runs.csv"), "\n".join(
-        [",".join(fields)] + [",".join(str(x[f]) for f in fields) for x in rows]) + "\n")
+    write_rows(os.path.join(a.out, "runs.csv"), rows)
 
     def per_round(case, name):
         unit = (lambda x: x["wall_s"] / x["gyrations"]) if case == "scene" else (
@@ -182,7 +183,7 @@ def main():
     for case in (["scene"] if a.scene else []) + (["bed"] if bed else []):
         unit = "per gyration" if case == "scene" else f"{a.bed_steps} steps"
         b = per_round(case, "base")
-        for name, _, _ in variants:
+        for name, *_ in variants:
             v = per_round(case, name)
             if not v:
                 continue

@@ -21,7 +21,7 @@ import tempfile
 import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench import HERE, code_version, sha256, write_atomic  # noqa: E402
+from bench import HERE, code_version, sha256, write_atomic, write_rows  # noqa: E402
 
 VAL = os.path.join(HERE, "results", "validation")
 FIT = os.path.join(HERE, "target", "release", "closure-fit")
@@ -78,10 +78,9 @@ def main():
                          "max_phi_change_point_se": dphi[0], "at_point_phi": dphi[1]})
     dest = os.path.join(VAL, "plateau_cut")
     os.makedirs(dest, exist_ok=True)
-    fields = list(out_rows[0])
-    write_atomic(os.path.join(dest, "cuts.csv"), "\n".join(
-        [",".join(fields)] + [",".join(f"{r[f]:.6g}" if isinstance(r[f], float) else r[f]
-                                       for f in fields) for r in out_rows]) + "\n")
+    write_rows(os.path.join(dest, "cuts.csv"),
+               [{k: f"{v:.6g}" if isinstance(v, float) else v for k, v in r.items()}
+                for r in out_rows])
     md = [f"Validation points: {len(points)} steady. Fit: closure-fit --k-0-held 0.25.", "",
           "| dropped | mu_1 | largest parameter change (its SEs) | largest mu_eff change "
           "(the point's SEs) | largest phi change (the point's SEs) |", "|---|---|---|---|---|"]

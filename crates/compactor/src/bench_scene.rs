@@ -18,10 +18,6 @@ use dem::engine::simulation::Simulation;
 use dem::geometry::walls::Shape;
 use toml::{Table, Value};
 
-fn vec3(v: &dem::Vec3) -> Value {
-    Value::Array(v.iter().map(|&x| Value::Float(x)).collect())
-}
-
 fn floats(v: [f64; 3]) -> Value {
     Value::Array(v.iter().map(|&x| Value::Float(x)).collect())
 }
@@ -36,7 +32,7 @@ fn table<const N: usize>(entries: [(&str, Value); N]) -> Value {
 }
 
 /// The scene of `binder`'s gyrations continued from `sim` (a run's state past its ramp)
-/// for `gyrations` gyrations, as TOML text.
+/// for `gyrations` gyrations (> 0, checked by [`export`]), as TOML text.
 pub fn gyration_scene(
     cfg: &CoarseConfig,
     mix: &MixSummary,
@@ -46,9 +42,6 @@ pub fn gyration_scene(
     sim: &Simulation,
     gyrations: f64,
 ) -> Result<String> {
-    if !(gyrations.is_finite() && gyrations > 0.0) {
-        bail!("--gyrations must be a number > 0, got {gyrations}");
-    }
     let (text, _) = scene_text(cfg, mix, binder, regime, closure_path, MouldPhase::Gyration)?;
     let mut doc: Table = text
         .parse()
@@ -80,10 +73,10 @@ pub fn gyration_scene(
             );
         };
         spheres.push(table([
-            ("pos_m", vec3(&p.pos[k])),
+            ("pos_m", floats(p.pos[k].into())),
             ("radius_m", Value::Float(p.radius[k])),
-            ("vel_m_s", vec3(&p.vel[k])),
-            ("omega_rad_s", vec3(&p.omega[k])),
+            ("vel_m_s", floats(p.vel[k].into())),
+            ("omega_rad_s", floats(p.omega[k].into())),
             ("material", Value::String(material.clone())),
         ]));
     }
@@ -110,12 +103,12 @@ pub fn gyration_scene(
         }
         let d = b.displacement;
         match w.shape {
-            Shape::Plane { point, .. } => spec.insert("point_m".into(), vec3(&(point + d))),
+            Shape::Plane { point, .. } => spec.insert("point_m".into(), floats((point + d).into())),
             Shape::Disc { center, .. } | Shape::Cylinder { center, .. } => {
-                spec.insert("center_m".into(), vec3(&(center + d)))
+                spec.insert("center_m".into(), floats((center + d).into()))
             }
         };
-        spec.insert("velocity_m_s".into(), vec3(&b.velocity));
+        spec.insert("velocity_m_s".into(), floats(b.velocity.into()));
         spec.remove("load");
         if let Some(l) = b.load {
             let load = table([
@@ -132,7 +125,7 @@ pub fn gyration_scene(
                 ("tilt_rad", Value::Float(q.tilt_rad)),
                 ("rate_rad_s", Value::Float(q.rate_rad_s)),
                 ("phase_rad", Value::Float(q.phase_rad + q.rate_rad_s * t)),
-                ("pivot_m", vec3(&pivot)),
+                ("pivot_m", floats(pivot.into())),
             ]);
             spec.insert("precession".into(), precession);
         }
@@ -209,6 +202,9 @@ pub fn export(
     gyrations: f64,
     scene: &std::path::Path,
 ) -> Result<(Simulation, usize)> {
+    if !(gyrations.is_finite() && gyrations > 0.0) {
+        bail!("--gyrations must be a number > 0, got {gyrations}");
+    }
     let crate::config::LoadedConfig {
         coarse: cfg,
         binders,

@@ -450,12 +450,10 @@ impl CoarseConfig {
                 );
             }
         }
-        let max_every = dem::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
-        if !(1..=max_every).contains(&l.lubrication_every_steps) {
-            bail!(
-                "coarse.levers.lubrication_every_steps must be an integer in 1..={max_every}, got {}",
-                l.lubrication_every_steps
-            );
+        if let Err(e) =
+            dem::engine::simulation::check_lubrication_every_steps(l.lubrication_every_steps)
+        {
+            bail!("coarse.levers.lubrication_every_steps {e}");
         }
         if let Some(s) = l.gyration_dt_safety {
             if !(s > 0.0 && s <= 1.0) {

@@ -69,6 +69,7 @@ pub fn planned_runs(
     let mix = cfg.mix.summary()?;
     let regime = cfg.regime(&mix, &c.closure.parameters, &c.binders)?;
     let period = 2.0 * std::f64::consts::PI / regime.gyration_rate_rad_s;
+    let v = crate::mould::impact_speed(&crate::mould::geometry(cfg, &mix));
     let mut out = Vec::new();
     for b in &c.binders {
         let (scene, _) = crate::mould::scene_text(
@@ -89,7 +90,6 @@ pub fn planned_runs(
             .lubrication_max_shear_rate_1_s
             .follows_contact_step()
             && sim.lubrication.and_then(|l| l.max_shear_rate_1_s) != Some(0.0);
-        let v = crate::mould::impact_speed(&crate::mould::geometry(cfg, &mix));
         let contact_dt = cfg.levers.gyration_contact_step(&sim, v).unwrap_or(sim.dt);
         let dt_compaction_s = if keeps_dt {
             contact_dt

@@ -161,11 +161,10 @@ fn run(cmd: Cmd) -> anyhow::Result<()> {
             friction,
             rebuilds,
         } => {
-            let max_every = dem::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
-            if !(1..=max_every).contains(&lubrication_every_steps) {
-                anyhow::bail!(
-                    "--lubrication-every-steps must be in 1..={max_every}, got {lubrication_every_steps}"
-                );
+            if let Err(e) =
+                dem::engine::simulation::check_lubrication_every_steps(lubrication_every_steps)
+            {
+                anyhow::bail!("--lubrication-every-steps {e}");
             }
             if lubrication_every_steps != 1 && lubrication_pa_s.is_none() {
                 anyhow::bail!("--lubrication-every-steps needs --lubrication-pa-s");

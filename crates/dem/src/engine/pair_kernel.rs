@@ -647,9 +647,8 @@ pub(crate) fn evaluate_walk<
     // a step where it does not (multiple time stepping): the walk stays the lubricated one
     // (branch on contact), the lubrication lanes stay empty.
     debug_assert!(!LUB || COAT == (ctx.lubrication_impulse != 0.0));
-    let coating_acts = LUB && COAT;
     // Contacts only: the pairs that cannot touch before the next rebuild are skipped.
-    let skip_far = LUB && !coating_acts && !ctx.near_contact.is_empty();
+    let skip_far = LUB && !COAT && !ctx.near_contact.is_empty();
     for WalkPair { i, q, j, shift } in walk {
         if skip_far && ctx.near_contact[q] == 0 {
             continue;
@@ -679,7 +678,7 @@ pub(crate) fn evaluate_walk<
         }
         // A candidate is always within h_max too, so the contact lanes never fill
         // before the lubrication lanes.
-        let full = if coating_acts {
+        let full = if LUB && COAT {
             lub.contact[nl] = if candidate {
                 (nc - 1) as u8
             } else {

@@ -29,6 +29,18 @@ use serde::{Deserialize, Serialize};
 /// be a slowly varying force.
 pub const MAX_LUBRICATION_EVERY_STEPS: u32 = 100;
 
+/// `k` if it is a multiple-time-stepping period the engine accepts, else what is wrong with
+/// it (for the caller to prefix with the field that gave it).
+pub fn check_lubrication_every_steps(k: u32) -> std::result::Result<u32, String> {
+    if (1..=MAX_LUBRICATION_EVERY_STEPS).contains(&k) {
+        Ok(k)
+    } else {
+        Err(format!(
+            "must be an integer in 1..={MAX_LUBRICATION_EVERY_STEPS}, got {k}"
+        ))
+    }
+}
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Simulation {
     pub particles: Particles,
@@ -193,10 +205,9 @@ impl Simulation {
 
     /// Apply the coating's forces between spheres every `k` steps (k >= 1; see the field).
     pub fn set_lubrication_every_steps(&mut self, k: u32) {
-        assert!(
-            (1..=MAX_LUBRICATION_EVERY_STEPS).contains(&k),
-            "lubrication_every_steps must be in 1..={MAX_LUBRICATION_EVERY_STEPS}, got {k}"
-        );
+        if let Err(e) = check_lubrication_every_steps(k) {
+            panic!("lubrication_every_steps {e}");
+        }
         self.lubrication_every_steps = k;
     }
 

@@ -1,7 +1,7 @@
 //! The `[fluid]` section: the coating's lubrication law (Eqs. 3-5) with its viscosity
 //! source, gaps and shear-rate ceiling, checked field by field.
 use super::{InputHashes, Scene};
-use crate::engine::simulation::MAX_LUBRICATION_EVERY_STEPS;
+use crate::engine::simulation::check_lubrication_every_steps;
 use crate::error::{DemError, Result};
 use crate::physics::lubrication::{
     ClosureViscosity, ConstantViscosity, LubricationLaw, ShearRateCeiling, Viscosity,
@@ -12,11 +12,8 @@ impl Scene {
     pub(super) fn lubrication_every_steps(&self) -> Result<u32> {
         match self.fluid.as_ref().and_then(|f| f.lubrication_every_steps) {
             None => Ok(1),
-            Some(k) if (1..=MAX_LUBRICATION_EVERY_STEPS).contains(&k) => Ok(k),
-            Some(k) => Err(DemError::invalid(
-                "fluid.lubrication_every_steps",
-                format!("must be an integer in 1..={MAX_LUBRICATION_EVERY_STEPS}, got {k}"),
-            )),
+            Some(k) => check_lubrication_every_steps(k)
+                .map_err(|e| DemError::invalid("fluid.lubrication_every_steps", e)),
         }
     }
 
